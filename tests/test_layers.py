@@ -6,7 +6,7 @@ from pathlib import Path
 import intervalsysid
 
 PACKAGE = Path(intervalsysid.__file__).parent
-ALLOWED_IN_INTERVAL = {"intervalsysid.interval", "intervalsysid.errors"}
+ALLOWED_IN_INTERVAL = {"intervalsysid.interval", "intervalsysid.errors", "intervalsysid.jsonutil"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -9,10 +9,8 @@ one identical run to the next (times, absolute paths, versions) appears outside 
 
 from __future__ import annotations
 
-import math
 import platform
-from collections.abc import Mapping, Sequence
-from dataclasses import fields, is_dataclass
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,6 +19,8 @@ from . import __version__
 from .data import IOData
 from .identify.era import Mode
 from .identify.nominal import NominalModel
+from .jsonutil import complex_pair, jsonable
+from .jsonutil import float_or_none as _num
 
 if TYPE_CHECKING:
     from .families.structures import ParameterFamily
@@ -42,67 +42,13 @@ __all__ = [
 ]
 
 SCHEMA = "intervalsysid.result/1"
+"""Name and major version of the record layout; bumped when a field changes meaning."""
 
 ARRAY_LIMIT = 20001
 """Longest per-frequency array kept inside ``result.json`` (N = 40000 samples)."""
 
 ARRAYS_FILE = "spectra.npz"
 """Where longer arrays go, beside ``result.json``."""
-"""Name and major version of the record layout; bumped when a field changes meaning."""
-
-
-def complex_pair(z: complex | None) -> list[float | None] | None:
-    """``[re, im]`` of a complex number (``None`` stays ``None``).
-
-    Examples
-    --------
-    >>> complex_pair(1 - 2j)
-    [1.0, -2.0]
-    """
-    if z is None:
-        return None
-    z = complex(z)
-    return [_num(z.real), _num(z.imag)]
-
-
-def _num(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def jsonable(obj: Any) -> Any:
-    """Plain JSON-ready Python from numpy arrays, scalars, complex numbers and dataclasses.
-
-    Examples
-    --------
-    >>> jsonable({"a": np.array([1.0, np.inf]), "z": np.array([1j])})
-    {'a': [1.0, None], 'z': [[0.0, 1.0]]}
-    """
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return _num(obj)
-    if isinstance(obj, (complex, np.complexfloating)):
-        return complex_pair(obj)
-    if isinstance(obj, np.ndarray):
-        if np.iscomplexobj(obj):
-            return (
-                jsonable([complex_pair(z) for z in obj.ravel()])
-                if obj.ndim == 1
-                else [jsonable(row) for row in obj]
-            )
-        return jsonable(obj.tolist())
-    if is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: jsonable(getattr(obj, f.name)) for f in fields(obj)}
-    if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, Sequence):
-        return [jsonable(v) for v in obj]
-    raise TypeError(f"cannot put {type(obj).__name__} into result.json")
 
 
 def data_record(data: IOData) -> dict[str, Any]:

@@ -33,11 +33,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
-from intervalsysid.interval._json import float_list
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled, scaled_roots
 from intervalsysid.interval.family import AffineFamily
 from intervalsysid.interval.valueset import value_set
+from intervalsysid.jsonutil import float_list
 
 __all__ = [
     "Envelope",

@@ -43,7 +43,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
-from intervalsysid.interval._json import complex_list, float_or_none
 from intervalsysid.interval._poly import roots_batch
 from intervalsysid.interval._scaling import (
     check_terms,
@@ -59,6 +58,7 @@ from intervalsysid.interval.valueset import (
     zonotope,
     zonotope_vertices,
 )
+from intervalsysid.jsonutil import complex_list, float_or_none
 
 __all__ = [
     "RootCluster",

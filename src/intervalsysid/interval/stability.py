@@ -39,7 +39,6 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
 from intervalsysid.errors import InputError
-from intervalsysid.interval._json import complex_pair, float_list, float_or_none
 from intervalsysid.interval._poly import instability, polyval, roots_batch
 from intervalsysid.interval._scaling import (
     TERM_LIMIT,
@@ -68,6 +67,7 @@ from intervalsysid.interval.valueset import (
     zonotope,
     zonotope_vertices,
 )
+from intervalsysid.jsonutil import complex_pair, float_list, float_or_none
 
 __all__ = [
     "DestabilizingMember",

@@ -306,7 +306,7 @@ class ValueSet:
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready summary (complex numbers as ``[re, im]``, non-finite as None)."""
-        from intervalsysid.interval._json import complex_list, float_list
+        from intervalsysid.jsonutil import complex_list, float_list
 
         return {
             "points": complex_list(self.points),

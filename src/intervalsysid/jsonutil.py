@@ -1,8 +1,14 @@
-"""JSON helpers (private): plain Python numbers, complex as ``[re, im]``, non-finite as None."""
+"""JSON-ready values: plain Python numbers, complex as ``[re, im]``, non-finite as ``None``.
+
+Shared by the analysis (:mod:`intervalsysid.interval`) and the run record
+(:mod:`intervalsysid.record`); it knows nothing of either.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
+from dataclasses import fields, is_dataclass
 from typing import Any
 
 import numpy as np
@@ -28,28 +34,39 @@ def float_list(values: ArrayLike) -> list[float | None]:
     return [float_or_none(v) for v in np.asarray(values, dtype=float).ravel()]
 
 
-def complex_pair(z: Any) -> list[float | None]:
-    """A complex number as ``[re, im]``."""
+def complex_pair(z: Any) -> list[float | None] | None:
+    """A complex number as ``[re, im]`` (``None`` stays ``None``).
+
+    Examples
+    --------
+    >>> complex_pair(1 - 2j), complex_pair(None)
+    ([1.0, -2.0], None)
+    """
+    if z is None:
+        return None
     zc = complex(z)
     return [float_or_none(zc.real), float_or_none(zc.imag)]
 
 
-def complex_list(values: ArrayLike) -> list[list[float | None]]:
+def complex_list(values: ArrayLike) -> list[list[float | None] | None]:
     """A 1-D complex array as a list of ``[re, im]`` pairs."""
     return [complex_pair(z) for z in np.asarray(values, dtype=complex).ravel()]
 
 
 def jsonable(obj: Any) -> Any:
-    """Recursively turn numpy scalars/arrays, tuples and complex numbers into JSON-ready values.
+    """Plain JSON-ready Python from numpy arrays and scalars, complex numbers, mappings,
+    sequences and dataclasses (recursively).
 
     Examples
     --------
     >>> jsonable({"a": np.array([1.0, np.nan]), "b": 1 + 2j, "c": (np.int64(3), None)})
     {'a': [1.0, None], 'b': [1.0, 2.0], 'c': [3, None]}
+    >>> jsonable(np.array([[1j, 2]]))
+    [[[0.0, 1.0], [2.0, 0.0]]]
     """
     if obj is None or isinstance(obj, (bool, str)):
         return obj
-    if isinstance(obj, (np.bool_,)):
+    if isinstance(obj, np.bool_):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
         return int(obj)
@@ -58,9 +75,11 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, (complex, np.complexfloating)):
         return complex_pair(obj)
     if isinstance(obj, np.ndarray):
-        return [jsonable(v) for v in obj.tolist()] if obj.ndim else jsonable(obj.item())
-    if isinstance(obj, dict):
+        return jsonable(obj.tolist()) if obj.ndim else jsonable(obj.item())
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: jsonable(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, Mapping):
         return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
+    if isinstance(obj, Sequence):
         return [jsonable(v) for v in obj]
     raise TypeError(f"cannot convert {type(obj).__name__} to JSON")
