@@ -8,6 +8,9 @@ Run: ``python benchmarks/bench_identify.py`` (add ``--quick`` to skip N = 1e6).
   ``traced peak`` is what numpy allocated during the identification (tracemalloc), ``max
   RSS`` the whole process high-water mark (interpreter, libraries and the generated data
   included).
+- OKID alone at N = 2000, 1e5 and 1e6 by its two solvers: the block QR (the nominal
+  model's) and the Gram-matrix Cholesky (the bootstrap redraws'), their time ratio and the
+  largest relative difference of the observer Markov parameters.
 """
 
 from __future__ import annotations
@@ -118,6 +121,35 @@ def main() -> None:
         ratio = rows[1]["seconds"] / rows[0]["seconds"]
         print(f"time ratio N=1e6 / N=1e5: {ratio:.1f} (linear growth: 10)")
         print("targets: N=1e6 under 5 s and under 1 GB peak")
+    solvers(sizes)
+
+
+def solvers(sizes: list[int]) -> None:
+    """OKID by block QR against the Gram-matrix Cholesky, same records, same run."""
+    import numpy as np
+
+    from intervalsysid.examples import minimast
+    from intervalsysid.identify.okid import okid
+
+    print("OKID p=24 with D: block QR / Gram-matrix Cholesky (median of 3)")
+    for n in [2000, *sizes]:
+        d = minimast.generate(seed=0, samples=n).data
+        res = {}
+        for solver in ("qr", "gram"):
+            okid(d.u, d.y, 24, solver=solver)
+            t = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                res[solver] = okid(d.u, d.y, 24, solver=solver)
+                t.append(time.perf_counter() - t0)
+            res[solver + "_s"] = statistics.median(t)
+        a, b = res["qr"].observer_markov, res["gram"].observer_markov
+        rel = float(np.abs(a - b).max() / np.abs(a).max())
+        print(
+            f"  N={n:>8}: {res['qr_s'] * 1e3:8.1f} ms / {res['gram_s'] * 1e3:7.1f} ms, "
+            f"ratio {res['qr_s'] / res['gram_s']:5.1f}x, largest relative difference "
+            f"{rel:.1e} (condition {res['qr'].condition:.0f})"
+        )
 
 
 if __name__ == "__main__":

@@ -3,8 +3,9 @@
 Run: ``python benchmarks/bench_realize.py``.
 
 - the whole pipeline (``quantify``: OKID/ERA, error spectrum, choice, realisations,
-  structures 1-3, continuous) on the Mini-Mast benchmark, N = 2000, in-process, with the
-  paper's 35-point size and with the automatic choice;
+  structures 1-3, continuous, bound, analysis of every family) on the Mini-Mast benchmark,
+  N = 2000, in-process, with the paper's 35-point size and with the automatic choice, without
+  the bootstrap and then with the default calibrated family (double bootstrap);
 - the per-point step (Eq. 12-19) alone at N_p = 35 and N_p = 1000, by low-rank updates of
   one factorisation and by full re-solves, with their ratio (target >= 10x at 1000) and
   the largest difference between the two.
@@ -53,14 +54,25 @@ def main() -> None:
     data = minimast.generate(seed=0).data
     ident = IdentifySettings(order=6, num_degree=5)
     # Ranges giving about the paper's 35 points at the paper's bound.
-    paper = UncertaintySettings(bound=5e-8, ranges=((0.65, 0.95), (4.2, 4.5), (6.0, 6.35)))
-    auto = UncertaintySettings(bound=5e-8)
-    for label, unc in (("paper-sized ranges", paper), ("automatic ranges", auto)):
-        res = quantify(data, ident, unc)
-        t = _time(lambda unc=unc: quantify(data, ident, unc), 10)
+    # The paper's pipeline alone (bootstrap=0), then with the default calibrated family.
+    paper = UncertaintySettings(
+        bound=5e-8, ranges=((0.65, 0.95), (4.2, 4.5), (6.0, 6.35)), bootstrap=0
+    )
+    auto = UncertaintySettings(bound=5e-8, bootstrap=0)
+    calibrated = UncertaintySettings(bound=5e-8)
+    cases = (
+        ("paper-sized ranges", paper, 10),
+        ("automatic ranges", auto, 10),
+        ("automatic ranges + default calibrated family", calibrated, 3),
+    )
+    for label, unc, repeats in cases:
+        res = quantify(data, ident, unc, analyse=False)
+        t_fam = _time(lambda unc=unc: quantify(data, ident, unc, analyse=False), repeats)
+        t_all = _time(lambda unc=unc: quantify(data, ident, unc), repeats)
         print(
             f"quantify, Mini-Mast N=2000, {label}: N_p = {res.selection.n_points}, "
-            f"median {t * 1e3:.1f} ms"
+            f"{len(res.families)} families; median {t_fam * 1e3:.1f} ms to the families, "
+            f"{t_all * 1e3:.1f} ms with the analysis of every family"
         )
 
     for samples, n_points in ((2000, 35), (4000, 1000)):

@@ -27,6 +27,19 @@ def test_seeded_and_independent_of_the_processes(setting):
     assert a.parameters.shape == (24, 12) and a.failed == [] and a.unstable == 0
 
 
+def test_gram_okid_of_the_redraws_gives_the_qr_estimates(setting, monkeypatch):
+    # The redraws' fast OKID must not move the draws: the same draws by the QR agree to
+    # far below their spread.
+    data, nom = setting
+    fast = bootstrap_nominal(data, nom, draws=20, seed=2, jobs=1)
+    monkeypatch.setattr(bs, "OKID_SOLVER", "qr")
+    slow = bootstrap_nominal(data, nom, draws=20, seed=2, jobs=1)
+    spread = fast.parameters.std(axis=0)
+    assert np.all(np.abs(fast.parameters - slow.parameters) < 1e-5 * spread)
+    np.testing.assert_allclose(fast.parameters, slow.parameters, rtol=1e-7)
+    assert fast.to_dict()["okid_solver"] == "gram"
+
+
 def test_noise_free_data_collapse_to_the_nominal(noise_free_minimast):
     nom = identify_nominal(noise_free_minimast.data, 6, num_degree=5)
     res = bootstrap_nominal(noise_free_minimast.data, nom, draws=20, jobs=1)

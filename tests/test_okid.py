@@ -2,7 +2,14 @@ import numpy as np
 import pytest
 
 from intervalsysid.errors import InputError
-from intervalsysid.identify.okid import _BLOCK_ROWS, default_observer_order, okid, system_markov
+from intervalsysid.identify.okid import (
+    _BLOCK_ROWS,
+    GRAM_CONDITION_LIMIT,
+    _gram_factor,
+    default_observer_order,
+    okid,
+    system_markov,
+)
 from intervalsysid.simulate import markov_parameters, simulate
 
 
@@ -93,3 +100,57 @@ def test_default_observer_order_is_capped_by_the_record():
     # a short record keeps the least squares ten times overdetermined
     p = default_observer_order(6, 1, 300)
     assert 300 - p >= 10 * (1 + 2 * p)
+
+
+def _noisy_mimo_record(N: int, seed: int, noise: float = 0.05):
+    A, B, C, D = _mimo_system()
+    rng = np.random.default_rng(seed)
+    u = rng.standard_normal((N, 2))
+    return u, simulate(A, B, C, D, u) + noise * rng.standard_normal((N, 2))
+
+
+@pytest.mark.parametrize("feedthrough", [True, False])
+def test_gram_solver_gives_the_qr_estimate(feedthrough):
+    # Well-conditioned noisy MIMO data, longer than one QR block: the Gram path is used
+    # (condition below the limit) and must reproduce every output of the QR path.
+    u, y = _noisy_mimo_record(_BLOCK_ROWS + 3000, seed=3)
+    qr = okid(u, y, observer_order=4, feedthrough=feedthrough)
+    gram = okid(u, y, observer_order=4, feedthrough=feedthrough, solver="gram")
+    assert qr.condition < GRAM_CONDITION_LIMIT
+    scale = np.abs(qr.observer_markov).max()
+    np.testing.assert_allclose(gram.observer_markov, qr.observer_markov, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(gram.residual_rms, qr.residual_rms, rtol=1e-9)
+    np.testing.assert_allclose(gram.condition, qr.condition, rtol=1e-6)
+    assert gram.rank == qr.rank
+    if feedthrough:
+        np.testing.assert_allclose(gram.d_std, qr.d_std, rtol=1e-7)
+
+
+def test_gram_matrix_equals_the_regression_products():
+    # The diagonal recursion against the Gram matrix of the explicit regression.
+    u, y = _noisy_mimo_record(300, seed=4)
+    p = 5
+    v = np.hstack([u, y])
+    cols = [v[p - i : 300 - i, c] for i in range(1, p + 1) for c in range(4)]
+    cols += [v[p:, c] for c in range(4)]
+    W = np.column_stack(cols)
+    R = _gram_factor(v, p)
+    np.testing.assert_allclose(R.T @ R, W.T @ W, rtol=1e-12, atol=1e-10)
+
+
+def test_gram_solver_falls_back_to_qr_on_noise_free_data():
+    # Noise-free data leave the observer free: the regression is rank deficient, the
+    # Gram path must not be used, and the result is the QR's bit for bit.
+    A, B, C, D = _mimo_system()
+    u = np.random.default_rng(0).standard_normal((1500, 2))
+    y = simulate(A, B, C, D, u)
+    qr = okid(u, y, observer_order=6)
+    gram = okid(u, y, observer_order=6, solver="gram")
+    np.testing.assert_array_equal(gram.observer_markov, qr.observer_markov)
+    assert gram.condition == qr.condition > GRAM_CONDITION_LIMIT
+
+
+def test_unknown_solver_is_refused():
+    u, y = _noisy_mimo_record(200, seed=5)
+    with pytest.raises(InputError, match="unknown OKID solver"):
+        okid(u, y, observer_order=2, solver="normal")

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from intervalsysid.simulate import markov_parameters, simulate
+from intervalsysid.simulate import free_response, markov_parameters, simulate
 
 
 def _random_system(rng, n, r, q, radius=0.95):
@@ -56,3 +56,28 @@ def test_markov_parameters_are_the_pulse_response():
     u[0, 1] = 1.0
     y = simulate(A, B, C, D, u)
     np.testing.assert_allclose(Y[:, :, 1], y, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("defective", [False, True])
+def test_free_response_is_the_zero_input_simulation_of_each_unit_state(defective):
+    if defective:
+        A = np.array([[0.9, 1.0, 0.0], [0.0, 0.9, 0.0], [0.0, 0.0, -0.5]])
+    else:
+        A = 0.99 * np.array(
+            [[np.cos(0.3), np.sin(0.3), 0.0], [-np.sin(0.3), np.cos(0.3), 0.0], [0, 0, -0.5]]
+        )
+    C = np.array([[1.0, 2.0, -1.0], [0.5, -1.0, 0.3]])
+    F = free_response(A, C, 400)
+    assert F.shape == (400, 2, 3)
+    for i in range(3):
+        ref = simulate(A, np.zeros((3, 1)), C, np.zeros((2, 1)), np.zeros(400), x0=np.eye(3)[i])
+        np.testing.assert_allclose(F[:, :, i], ref, rtol=0, atol=1e-12)
+
+
+def test_free_response_flushes_decayed_values_to_zero_not_subnormals():
+    # A fast-decaying mode over a long record: no subnormal numbers (they are slow).
+    F = free_response([[0.5]], [[1.0]], 5000)[:, 0, 0]
+    tiny = F[(F != 0) & (np.abs(F) < np.finfo(float).tiny)]
+    assert tiny.size == 0
+    assert F[0] == 1.0 and F[-1] == 0.0
+    np.testing.assert_allclose(F[:30], 0.5 ** np.arange(30), rtol=1e-13)

@@ -13,11 +13,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
-__all__ = ["markov_parameters", "simulate"]
+__all__ = ["free_response", "markov_parameters", "simulate"]
 
 # Above this eigenvector condition number the modal split loses more digits than the
 # state recursion does, so the plain loop is used instead.
 _MODAL_CONDITION_LIMIT = 1e8
+
+# Free responses below this are set to zero: a decaying response would otherwise sink into
+# subnormal numbers, on which every operation is about a hundred times slower.
+_NEGLIGIBLE = 1e-250
+_CHUNK = 1 << 16
 
 
 def simulate(
@@ -94,6 +99,50 @@ def simulate(
         out[k] = C @ x
         x = A @ x + drive[k]
     return y + out
+
+
+def free_response(A: ArrayLike, C: ArrayLike, samples: int) -> NDArray[np.float64]:
+    """The free responses ``C A^k`` of the unit initial states, shape ``(samples, q, n)``.
+
+    ``y(k) = C A^k x0`` is ``free_response(A, C, N) @ x0``: the regressors of an initial
+    state.  Computed from the modes' powers (vectorised), values below ``1e-250`` of the
+    largest flushed to zero.
+
+    Examples
+    --------
+    >>> np.round(free_response([[0.5]], [[2.0]], 4)[:, 0, 0], 12).tolist()
+    [2.0, 1.0, 0.5, 0.25]
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    n, q, N = A.shape[0], C.shape[0], int(samples)
+    out = np.zeros((N, q, n))
+    if n == 0 or N == 0:
+        return out
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < _MODAL_CONDITION_LIMIT:
+        # C A^k = (C V) diag(lam^k) V^-1; lam^k from its logarithm, so that a decayed power
+        # is an exact zero rather than a subnormal.
+        with np.errstate(divide="ignore"):
+            log_mag = np.log(np.abs(lam))
+        CV = C @ V
+        Vinv = np.linalg.inv(V)
+        for start in range(0, N, _CHUNK):  # chunks keep the complex temporaries small
+            k = np.arange(start, min(start + _CHUNK, N))[:, None]
+            with np.errstate(over="ignore", invalid="ignore"):
+                mag = np.where(k * log_mag < np.log(_NEGLIGIBLE), 0.0, np.exp(k * log_mag))
+                powers = mag * np.exp(1j * k * np.angle(lam))
+                for j in range(q):
+                    out[k[:, 0], j, :] = np.real((powers * CV[j]) @ Vinv)
+        return out
+    # Defective or nearly defective A: the powers one by one, stopping once they vanish.
+    Ak = np.eye(n)
+    for k in range(N):
+        out[k] = C @ Ak
+        Ak = A @ Ak
+        if np.abs(Ak).max() < _NEGLIGIBLE:
+            break
+    return out
 
 
 def markov_parameters(

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from ..data import IOData
 from ..errors import InputError
-from ..simulate import simulate
+from ..simulate import free_response, simulate
 from .nominal import NominalModel, identify_nominal
 
 __all__ = [
@@ -119,6 +119,8 @@ class BootstrapDraws:
         own redraws (rows).
     inner_parameters_of : ndarray or None
         The first-level parameters those inner redraws were made around (rows).
+    okid_solver : str
+        How the redraws' OKID solved its least squares (``"gram"``, with the QR as fallback).
     """
 
     parameters: NDArray[np.float64]
@@ -131,6 +133,7 @@ class BootstrapDraws:
     jobs: int = 1
     inner: list[NDArray[np.float64]] | None = None
     inner_parameters_of: NDArray[np.float64] | None = None
+    okid_solver: str = "qr"
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -142,6 +145,7 @@ class BootstrapDraws:
             "resampling": self.resampling,
             "block_length": self.block_length,
             "seed": self.seed,
+            "okid_solver": self.okid_solver,
             "inner_draws": None
             if self.inner is None
             else {
@@ -150,6 +154,9 @@ class BootstrapDraws:
             },
         }
 
+
+# How every redraw's OKID solves its least squares (identify.okid: same estimate to ~1e-8).
+OKID_SOLVER = "gram"
 
 # State shared with forked workers (read-only), so that the record is not pickled per task.
 _STATE: dict[str, Any] = {}
@@ -165,7 +172,10 @@ def _redraw(
 def _identify(y: NDArray[np.float64]) -> tuple[NominalModel | None, str]:
     st = _STATE
     try:
-        model = identify_nominal(IOData(u=st["u"], y=y[:, None], dt=st["dt"]), **st["settings"])
+        # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
+        model = identify_nominal(
+            IOData(u=st["u"], y=y[:, None], dt=st["dt"]), **st["settings"], solver=OKID_SOLVER
+        )
     except InputError as exc:
         return None, str(exc)
     if not np.all(np.isfinite(model.parameters())):
@@ -204,15 +214,8 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     a Mini-Mast record started in steady state).  The free responses ``C A^k e_i`` of the
     unit initial states are the regressors of the initial state.
     """
-    n = nominal.order
     forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
-    zero_u = np.zeros_like(data.u)
-    free = np.column_stack(
-        [
-            simulate(nominal.A, nominal.B, nominal.C, nominal.D, zero_u, x0=np.eye(n)[i])[:, 0]
-            for i in range(n)
-        ]
-    )
+    free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
     x0, *_ = np.linalg.lstsq(free, data.y[:, 0] - forced, rcond=None)
     return forced + free @ x0
 
@@ -351,4 +354,5 @@ def bootstrap_nominal(
         jobs=n_jobs,
         inner=inner_sets if inner else None,
         inner_parameters_of=np.array(inner_of).reshape(len(inner_of), n_p) if inner else None,
+        okid_solver=OKID_SOLVER,
     )

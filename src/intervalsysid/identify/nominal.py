@@ -138,6 +138,7 @@ def identify_nominal(
     observer_order: int | None = None,
     hankel_rows: int | None = None,
     hankel_cols: int | None = None,
+    solver: str = "qr",
 ) -> NominalModel:
     """Identify the nominal model of ``order`` states by OKID and ERA.
 
@@ -155,6 +156,9 @@ def identify_nominal(
         OKID's ``p`` (default :func:`~intervalsysid.identify.okid.default_observer_order`).
     hankel_rows, hankel_cols : int, optional
         ERA block sizes (default :func:`~intervalsysid.identify.era.default_hankel_shape`).
+    solver : {"qr", "gram"}
+        How OKID solves its least squares (see :func:`~intervalsysid.identify.okid.okid`);
+        the bootstrap uses ``"gram"``, 20 times faster on a million samples.
 
     Returns
     -------
@@ -204,7 +208,7 @@ def identify_nominal(
         )
 
     estimate_d = M != m - 1
-    fit = okid(data.u, data.y, p, feedthrough=estimate_d)
+    fit = okid(data.u, data.y, p, feedthrough=estimate_d, solver=solver)
     rule = "given" if M is not None else "auto"
     d_est = fit.D.copy()
     d_std = fit.d_std
@@ -217,7 +221,7 @@ def identify_nominal(
             else np.zeros_like(d_est, dtype=bool)
         )
         if np.all(negligible | insignificant):
-            fit = okid(data.u, data.y, p, feedthrough=False)
+            fit = okid(data.u, data.y, p, feedthrough=False, solver=solver)
             estimate_d = False
     rows, cols = default_hankel_shape(m, q, r, p)
     rows = (

@@ -20,6 +20,13 @@ and the system Markov parameters follow from ``Ybar_i = [Ybar_i^(1), Ybar_i^(2)]
   at one block (about 64k rows) whatever ``N`` is, and the least-squares problem is solved
   from the triangular factor (no normal equations).  The ``D`` columns come last, so the
   strictly proper fit (``D = 0``) is the leading block of the same factor.
+- For the many re-identifications of a bootstrap, ``solver="gram"`` builds the same
+  triangular factor from the Gram matrix of the regression instead: every column is a
+  lagged copy of one signal, so the Gram matrix follows from ``(r + q)^2 (p + 1)`` inner
+  products and a recursion along its diagonals (``O(N p)`` work instead of the QR's
+  ``O(N p^2)``), and its Cholesky factor is the QR's ``R``.  Squaring the condition number
+  is harmless while it is small; above :data:`GRAM_CONDITION_LIMIT` (noise-free or
+  nearly collinear data) the QR is used after all.
 """
 
 from __future__ import annotations
@@ -32,13 +39,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["OKIDResult", "default_observer_order", "okid", "system_markov"]
+__all__ = ["GRAM_CONDITION_LIMIT", "OKIDResult", "default_observer_order", "okid", "system_markov"]
 
 _BLOCK_ROWS = 1 << 16
 
 # Singular values of the (scaled) triangular factor below this fraction of the largest are
 # treated as zero; they appear only for noise-free data, where the observer is not unique.
 _RCOND = 1e-11
+
+#: Largest condition number of the (scaled) regression for which ``solver="gram"`` keeps
+#: its Cholesky factor: the normal equations then lose at most about ``1e-8`` relative,
+#: far below any spread a bootstrap measures.  Above it the QR is used.
+GRAM_CONDITION_LIMIT = 1e4
 
 
 def default_observer_order(order: int, outputs: int, samples: int, inputs: int = 1) -> int:
@@ -151,6 +163,7 @@ def okid(
     y: ArrayLike,
     observer_order: int,
     feedthrough: bool = True,
+    solver: str = "qr",
 ) -> OKIDResult:
     """Least-squares observer Markov parameters of order ``p`` (multi-channel).
 
@@ -162,6 +175,11 @@ def okid(
         ``p >= 1``; the model order the result can support is at most ``p q``.
     feedthrough : bool
         Estimate ``D`` (True) or impose ``D = 0`` (strictly proper model).
+    solver : {"qr", "gram"}
+        How the triangular factor of the regression is obtained: block QR of the data
+        (the default) or, faster on long records, the Cholesky factor of its Gram matrix
+        built from lagged inner products, with the QR as fallback beyond
+        :data:`GRAM_CONDITION_LIMIT`.  Both give the same estimate to about ``1e-8``.
 
     Returns
     -------
@@ -209,27 +227,19 @@ def okid(
     us = u / su
     ys = y / sy
 
+    if solver not in ("qr", "gram"):
+        raise InputError(f"unknown OKID solver '{solver}': use 'qr' or 'gram'")
     # Column layout: [v(k-1), ..., v(k-p)] with v = [u; y], then u(k) (the D block), then y(k).
-    n_cols = n_lag + r + q
-    R: NDArray[np.float64] | None = None
-    for start in range(p, N, _BLOCK_ROWS):
-        stop = min(start + _BLOCK_ROWS, N)
-        block = np.empty((stop - start, n_cols))
-        for i in range(1, p + 1):
-            c = (i - 1) * (r + q)
-            block[:, c : c + r] = us[start - i : stop - i]
-            block[:, c + r : c + r + q] = ys[start - i : stop - i]
-        block[:, n_lag : n_lag + r] = us[start:stop]
-        block[:, n_lag + r :] = ys[start:stop]
-        stacked = block if R is None else np.vstack([R, block])
-        R = sla.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][:n_cols]
-    assert R is not None
-    R11 = R[:n_theta, :n_theta]
-    R12 = R[:n_theta, n_lag + r :]
-    # Residual of the fit: the part of the output columns orthogonal to the regressors.
-    resid_R = R[n_theta:, n_lag + r :]
-    resid_ss = np.sum(resid_R**2, axis=0)
-    theta, rank, condition = _solve_triangular_ls(R11, R12)
+    solved = None
+    if solver == "gram":
+        R = _gram_factor(np.hstack([us, ys]), p)
+        if R is not None:
+            solved = _solve_factor(R, n_lag, n_theta, r)
+            if solved[3] > GRAM_CONDITION_LIMIT:
+                solved = None
+    if solved is None:
+        solved = _solve_factor(_qr_factor(us, ys, p), n_lag, n_theta, r)
+    theta, resid_ss, rank, condition, R11 = solved
 
     obs = np.zeros((p + 1, q, r + q))
     for i in range(1, p + 1):
@@ -264,6 +274,71 @@ def okid(
         unknowns=n_theta,
         condition=condition,
     )
+
+
+def _qr_factor(us: NDArray[np.float64], ys: NDArray[np.float64], p: int) -> NDArray[np.float64]:
+    """Triangular factor of the whole regression ``[lags, u(k), y(k)]`` by block QR."""
+    N, r = us.shape
+    q = ys.shape[1]
+    n_lag = p * (r + q)
+    n_cols = n_lag + r + q
+    R: NDArray[np.float64] | None = None
+    for start in range(p, N, _BLOCK_ROWS):
+        stop = min(start + _BLOCK_ROWS, N)
+        block = np.empty((stop - start, n_cols))
+        for i in range(1, p + 1):
+            c = (i - 1) * (r + q)
+            block[:, c : c + r] = us[start - i : stop - i]
+            block[:, c + r : c + r + q] = ys[start - i : stop - i]
+        block[:, n_lag : n_lag + r] = us[start:stop]
+        block[:, n_lag + r :] = ys[start:stop]
+        stacked = block if R is None else np.vstack([R, block])
+        R = sla.qr(stacked, mode="r", overwrite_a=True, check_finite=False)[0][:n_cols]
+    assert R is not None
+    return R
+
+
+def _gram_factor(v: NDArray[np.float64], p: int) -> NDArray[np.float64] | None:
+    """The same triangular factor as :func:`_qr_factor`, from the Gram matrix.
+
+    ``v`` holds the scaled signals ``[u, y]`` (``N x c``).  With
+    ``S[a, i, b, j] = sum_{k=p}^{N-1} v_a(k-i) v_b(k-j)``, the lag-0 sums are inner
+    products, and a shift of both lags by one moves the window by one sample:
+    ``S[a, i+1, b, j+1] = S[a, i, b, j] + v_a(p-1-i) v_b(p-1-j) - v_a(N-1-i) v_b(N-1-j)``.
+    Returns None when the Gram matrix is not numerically positive definite.
+    """
+    N, c = v.shape
+    head = v[p:]
+    S = np.empty((p + 1, p + 1, c, c))  # S[i, j, a, b]
+    for j in range(p + 1):
+        S[0, j] = head.T @ v[p - j : N - j]
+        S[j, 0] = S[0, j].T
+    early = v[p - 1 :: -1][:p]  # v(p-1-i), i = 0..p-1
+    late = v[N - 1 : N - 1 - p : -1]  # v(N-1-i), i = 0..p-1
+    corr = np.einsum("ia,jb->ijab", early, early) - np.einsum("ia,jb->ijab", late, late)
+    for i in range(p):
+        S[i + 1, 1:] = S[i, :-1] + corr[i, :]
+    # Column order of the regression: lags 1..p (each [u; y]), then lag 0.
+    lags = np.r_[np.repeat(np.arange(1, p + 1), c), np.zeros(c, dtype=int)]
+    chans = np.tile(np.arange(c), p + 1)
+    G = S[lags[:, None], lags[None, :], chans[:, None], chans[None, :]]
+    try:
+        R = sla.cholesky(G, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    return R if np.all(np.isfinite(R)) and np.all(np.diag(R) > 0) else None
+
+
+def _solve_factor(
+    R: NDArray[np.float64], n_lag: int, n_theta: int, r: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int, float, NDArray[np.float64]]:
+    """Estimate, residual sum of squares, rank, condition and ``R11`` from the factor."""
+    R11 = R[:n_theta, :n_theta]
+    R12 = R[:n_theta, n_lag + r :]
+    # Residual of the fit: the part of the output columns orthogonal to the regressors.
+    resid_ss = np.sum(R[n_theta:, n_lag + r :] ** 2, axis=0)
+    theta, rank, condition = _solve_triangular_ls(R11, R12)
+    return theta, resid_ss, rank, condition, R11
 
 
 def _rms(a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -67,6 +67,9 @@ class Envelope:
         Extreme moduli of the two value sets.
     upper_coords, lower_coords : tuple of ndarray
         ``(A, B)`` with shapes ``(F, kN)`` and ``(F, kD)``: the member attaining each envelope.
+        Recomputed from the family when asked for (they are most of an envelope's memory,
+        five times its other arrays on a 6 + 6 parameter family); :meth:`member` recomputes
+        one frequency only.
     """
 
     frequency_hz: NDArray[np.float64]
@@ -80,15 +83,29 @@ class Envelope:
     numerator_min: NDArray[np.float64]
     denominator_max: NDArray[np.float64]
     denominator_min: NDArray[np.float64]
-    upper_coords: tuple[NDArray[np.float64], NDArray[np.float64]]
-    lower_coords: tuple[NDArray[np.float64], NDArray[np.float64]]
+    family: AffineFamily
+
+    @property
+    def upper_coords(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, B)``: the members attaining the upper envelope, one row per frequency."""
+        got = _value_set_parts(self.family, self.frequency_hz, _COORD_PARTS)[0]
+        return got["n_argmax"], got["d_argmin"]
+
+    @property
+    def lower_coords(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, B)``: the members attaining the lower envelope, one row per frequency."""
+        got = _value_set_parts(self.family, self.frequency_hz, _COORD_PARTS)[0]
+        return got["n_argmin"], got["d_argmax"]
 
     def member(
         self, index: int, which: str = "upper"
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Coordinates ``(a, b)`` of the member attaining the ``"upper"``/``"lower"`` envelope."""
-        a, b = self.upper_coords if which == "upper" else self.lower_coords
-        return a[index].copy(), b[index].copy()
+        f = self.frequency_hz[[index]]
+        got = _value_set_parts(self.family, f, _COORD_PARTS)[0]
+        if which == "upper":
+            return got["n_argmax"][0], got["d_argmin"][0]
+        return got["n_argmin"][0], got["d_argmax"][0]
 
     @property
     def unbounded_frequency_hz(self) -> NDArray[np.float64]:
@@ -159,30 +176,7 @@ def frequency_envelope(family: AffineFamily, frequency_hz: ArrayLike) -> Envelop
     (array([0.5]), array([-0.5]))
     """
     f = _check_grid(frequency_hz, family)
-    # s: value sets of N(w0 sigma) / w0^n and D(w0 sigma) / w0^n at sigma = j 2 pi f / w0
-    # (frequency scaling): the same quotients, so the same envelopes and members.
-    fam, w0 = frequency_scaled(family)
-    x = family.points(f) / w0
-    check_terms(
-        [fam.numerator, fam.denominator],
-        float(np.max(np.abs(x))),
-        "envelope",
-        fam.domain,
-        w0,
-        f" ({float(np.max(f)):.3g} Hz, the top of the frequency grid)",
-        "give a grid of lower frequencies, analyse the discrete family, or lower the order"
-        if fam.domain == "s"
-        else None,
-    )
-    # In chunks of frequencies: the value sets of a long DFT grid (500 001 points for a
-    # million samples) would otherwise hold gigabytes of vertices at once.
-    parts: dict[str, list[NDArray[Any]]] = {k: [] for k in _PARTS}
-    for start in range(0, x.size, _CHUNK):
-        vn = value_set(fam.numerator, x[start : start + _CHUNK])
-        vd = value_set(fam.denominator, x[start : start + _CHUNK])
-        for key, (which, attr) in _PARTS.items():
-            parts[key].append(getattr(vn if which == "n" else vd, attr))
-    got = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
+    got, w0 = _value_set_parts(family, f, _PARTS)
     unbounded = got["d_contains"]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         upper = np.where(unbounded, np.inf, got["n_max"] / got["d_dist"])
@@ -207,16 +201,46 @@ def frequency_envelope(family: AffineFamily, frequency_hz: ArrayLike) -> Envelop
         numerator_min=_times(got["n_dist"], unit),
         denominator_max=_times(got["d_max"], unit),
         denominator_min=_times(got["d_dist"], unit),
-        upper_coords=(got["n_argmax"], got["d_argmin"]),
-        lower_coords=(got["n_argmin"], got["d_argmax"]),
+        family=family,
     )
+
+
+def _value_set_parts(
+    family: AffineFamily, f: NDArray[np.float64], keys: tuple[str, ...]
+) -> tuple[dict[str, NDArray[Any]], float]:
+    """The fields ``keys`` of the value sets of N and D along the grid, and the scale ``w0``."""
+    # s: value sets of N(w0 sigma) / w0^n and D(w0 sigma) / w0^n at sigma = j 2 pi f / w0
+    # (frequency scaling): the same quotients, so the same envelopes and members.
+    fam, w0 = frequency_scaled(family)
+    x = family.points(f) / w0
+    check_terms(
+        [fam.numerator, fam.denominator],
+        float(np.max(np.abs(x))),
+        "envelope",
+        fam.domain,
+        w0,
+        f" ({float(np.max(f)):.3g} Hz, the top of the frequency grid)",
+        "give a grid of lower frequencies, analyse the discrete family, or lower the order"
+        if fam.domain == "s"
+        else None,
+    )
+    # In chunks of frequencies: the value sets of a long DFT grid (500 001 points for a
+    # million samples) would otherwise hold gigabytes of vertices at once.
+    parts: dict[str, list[NDArray[Any]]] = {k: [] for k in keys}
+    for start in range(0, x.size, _CHUNK):
+        vn = value_set(fam.numerator, x[start : start + _CHUNK])
+        vd = value_set(fam.denominator, x[start : start + _CHUNK])
+        for key in keys:
+            which, attr = _FIELDS[key]
+            parts[key].append(getattr(vn if which == "n" else vd, attr))
+    return {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}, w0
 
 
 _CHUNK = 16384
 """Frequencies per value-set evaluation in :func:`frequency_envelope`."""
 
-# What the envelope keeps of each chunk's value sets: key -> (numerator/denominator, field).
-_PARTS = {
+# What the envelope takes from each chunk's value sets: key -> (numerator/denominator, field).
+_FIELDS = {
     "n_max": ("n", "max_modulus"),
     "n_dist": ("n", "distance"),
     "n_center": ("n", "center"),
@@ -233,6 +257,9 @@ _PARTS = {
     "d_argmin": ("d", "argmin_coords"),
     "d_contains": ("d", "contains_origin"),
 }
+# The attaining members are recomputed on demand (Envelope.member), not kept.
+_COORD_PARTS = ("n_argmax", "n_argmin", "d_argmax", "d_argmin")
+_PARTS = tuple(k for k in _FIELDS if k not in _COORD_PARTS)
 
 
 def _times(values: NDArray[np.float64], factor: float) -> NDArray[np.float64]:
