@@ -75,6 +75,18 @@ def test_initial_state_is_estimated_for_a_record_that_does_not_start_at_rest():
     assert np.std(fitted) < 0.5 * np.std(zero_state)
 
 
+def test_an_overflowing_unstable_model_is_refused_with_the_fix():
+    # An unstable nominal model on a long record: its response overflows; no redraw can
+    # be made around it, and the message says so instead of a linear-algebra traceback.
+    import dataclasses
+
+    rec = minimast.generate(seed=0, samples=60_000)
+    nom = identify_nominal(rec.data, 6, num_degree=5)
+    unstable = dataclasses.replace(nom, A=1.02 * nom.A)
+    with pytest.raises(InputError, match="unstable .* overflows .*--bootstrap 0"):
+        bootstrap_nominal(rec.data, unstable, draws=MIN_DRAWS, jobs=1)
+
+
 def test_too_few_redraws_and_unknown_resampling(setting):
     data, nom = setting
     with pytest.raises(InputError, match=f"at least {MIN_DRAWS}"):

@@ -194,7 +194,11 @@ def _one_draw(b: int) -> tuple[int, NDArray[np.float64] | None, bool, str, Any]:
     inner = None
     if b < st["inner_for"]:
         data_b = IOData(u=st["u"], y=y[:, None], dt=st["dt"])
-        yhat_b = _response_with_initial_state(model, data_b)
+        try:
+            yhat_b = _response_with_initial_state(model, data_b)
+        except InputError:
+            # No second level around an overflowing redraw: it counts as failed.
+            return b, None, False, "unstable redraw whose response overflows", None
         e_b = y - yhat_b
         rows = []
         for i in range(st["inner"]):
@@ -216,6 +220,13 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     """
     forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
     free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
+    if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
+        radius = float(np.max(np.abs(nominal.poles)))
+        raise InputError(
+            f"the model is unstable (pole radius {radius:.4g}) and its response overflows "
+            f"over {data.samples} samples, so no redraw can be made around it: lower "
+            "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
+        )
     x0, *_ = np.linalg.lstsq(free, data.y[:, 0] - forced, rcond=None)
     return forced + free @ x0
 
