@@ -69,3 +69,13 @@ def noise_free_minimast():
 @pytest.fixture(scope="session")
 def noisy_minimast():
     return minimast.generate(seed=0)
+
+
+@pytest.fixture(scope="session")
+def minimast_run(noisy_minimast):
+    """The demo's pipeline on seed 0 (order 6, numerator degree 5, bound 5e-8), analysed."""
+    from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
+
+    return quantify(
+        noisy_minimast.data, IdentifySettings(6, num_degree=5), UncertaintySettings(bound=5e-8)
+    )

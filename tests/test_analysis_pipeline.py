@@ -5,17 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from intervalsysid.examples import minimast
-from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
-
 
 @pytest.fixture(scope="module")
-def run():
-    return quantify(
-        minimast.generate(seed=0).data,
-        IdentifySettings(6, num_degree=5),
-        UncertaintySettings(bound=5e-8),
-    )
+def run(minimast_run):
+    return minimast_run
 
 
 def _response(p, z):

@@ -2,24 +2,17 @@ import numpy as np
 import pytest
 
 from intervalsysid.errors import InputError
-from intervalsysid.examples import minimast
 from intervalsysid.families.bound import (
     constant_bound,
     design_bound,
     fit_weight,
     nonparametric_mask,
 )
-from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
 
 
 @pytest.fixture(scope="module")
-def run():
-    return quantify(
-        minimast.generate(seed=0).data,
-        IdentifySettings(6, num_degree=5),
-        UncertaintySettings(bound=5e-8),
-        analyse=False,
-    )
+def run(minimast_run):
+    return minimast_run
 
 
 def test_mask_excludes_the_ranges_dc_and_flagged_points(run):

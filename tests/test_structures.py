@@ -3,23 +3,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from intervalsysid.examples import minimast
 from intervalsysid.families.structures import (
     box_family,
     structure1_family,
     structure2_family,
     structure3_modes,
 )
-from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
 
 
 @pytest.fixture(scope="module")
-def run():
-    return quantify(
-        minimast.generate(seed=0).data,
-        IdentifySettings(6, num_degree=5),
-        UncertaintySettings(bound=5e-8),
-    )
+def run(minimast_run):
+    return minimast_run
 
 
 def test_structure1_bounds_are_eq_21(run):
