@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import io
+import os
 import pathlib
 import sys
 import tempfile
@@ -24,18 +25,24 @@ def main() -> None:
     from intervalsysid.cli import main as cli
 
     rows = []
+    here = os.getcwd()
     for case in m.CASES:
         d = pathlib.Path(tempfile.mkdtemp())
-        args = m._args(case, m.Files(d), d / "out")
+        os.chdir(d)  # as the test does: "--out ." is the case's own folder
         err = io.StringIO()
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            code = cli(args)
+        try:
+            with m.prepared(case, m.Files(d), d / "out") as args:
+                with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                    code = cli(args)
+        finally:
+            os.chdir(here)
         msg = err.getvalue().strip().splitlines()[-1]
+        env = "".join(f"{k}={v} " for k, v in case.env)
         shown = " ".join(a.replace(str(d) + "/", "").replace(str(d), ".") for a in args)
         msg = msg.replace(str(d) + "/", "").replace(str(d), ".")
         assert code == 2 and case.message in msg, (case.name, msg)
         rows.append(
-            f"| {case.name} | `intervalsysid {shown}` | {msg.replace('|', chr(92) + '|')} |"
+            f"| {case.name} | `{env}intervalsysid {shown}` | {msg.replace('|', chr(92) + '|')} |"
         )
     doc = (ROOT / "docs" / "bad-input.md").read_text().splitlines()
     head = doc[: doc.index("|---|---|---|") + 1]

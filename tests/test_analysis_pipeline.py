@@ -92,11 +92,13 @@ def test_analyze_command(run_cli, tmp_path):
     assert "robustly stable" in r.out
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
     assert rec["family"] == "discrete_structure2"
+    assert rec["figures"] == ["envelope", "root_clusters"]
     f = rec["envelope"]["frequency_hz"]
     assert len(f) == 200 and f[0] == pytest.approx(0.1) and f[-1] == pytest.approx(25.0)
     assert np.allclose(np.diff(np.log(f)), np.log(250) / 199)
     names = sorted(p.name for p in (tmp_path / "a").iterdir())
     assert names == [
+        ".intervalsysid",
         "analysis.json",
         "envelope.png",
         "envelope.svg",

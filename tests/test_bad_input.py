@@ -8,8 +8,10 @@ traceback, and must leave no output folder behind.
 from __future__ import annotations
 
 import json
+import os
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +20,7 @@ import pytest
 
 from intervalsysid.data import IOData, write_csv
 from intervalsysid.examples import minimast
+from intervalsysid.outputs import claim_output_dir
 from intervalsysid.simulate import simulate
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "bad-input.md"
@@ -56,6 +59,7 @@ class Files:
 
     def minimast(self, name: str = "mm.csv", scale: float = 1.0, clean: bool = False) -> Path:
         p = self.root / name
+        p.parent.mkdir(exist_ok=True)
         if not p.exists():
             rec = minimast.generate(
                 seed=1,
@@ -92,6 +96,47 @@ class Files:
     def json(self, name: str, obj: object) -> Path:
         return self.text(name, json.dumps(obj))
 
+    def folder(self, name: str, **files: str) -> Path:
+        p = self.root / name
+        p.mkdir(exist_ok=True)
+        for fname, text in files.items():
+            (p / fname).write_text(text)
+        return p
+
+    def fifo(self, name: str) -> Path:
+        p = self.root / name
+        if not p.exists():
+            os.mkfifo(p)
+        return p
+
+    def link(self, name: str, to: str) -> Path:
+        p = self.root / name
+        if not p.is_symlink():
+            p.symlink_to(self.root / to)
+        return p
+
+    def npz_declaring(self, name: str, shape: tuple[int, ...]) -> Path:
+        """An .npz whose member declares ``shape`` but holds 8 bytes of data."""
+        import io
+        import zipfile
+
+        buf = io.BytesIO()
+        np.lib.format.write_array_header_1_0(
+            buf, {"descr": "<f8", "fortran_order": False, "shape": shape}
+        )
+        p = self.root / name
+        with zipfile.ZipFile(p, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr("u.npy", buf.getvalue() + b"\0" * 8)
+            zf.writestr("y.npy", buf.getvalue() + b"\0" * 8)
+        return p
+
+    def mat(self, name: str, **variables: object) -> Path:
+        from scipy import io as sio
+
+        p = self.root / name
+        sio.savemat(p, variables)
+        return p
+
 
 GOOD_FAMILY = {
     "domain": "z",
@@ -106,6 +151,7 @@ class Case:
     name: str
     args: Callable[[Files], list]
     message: str
+    env: tuple[tuple[str, str], ...] = ()
 
 
 RNG = np.random.default_rng(0)
@@ -170,14 +216,7 @@ CASES = [
     ),
     Case(
         "mismatched lengths",
-        lambda f: [
-            "identify",
-            f.npz("l.npz", u=RNG.standard_normal(100), y=np.zeros(90)),
-            "--order",
-            "2",
-            "--dt",
-            "1",
-        ],
+        lambda f: _identify_archive(f.npz("l.npz", u=RNG.standard_normal(100), y=np.zeros(90))),
         "different lengths",
     ),
     Case(
@@ -528,7 +567,318 @@ CASES = [
         lambda f: ["demo", "minimast", "--process-noise", "-1"],
         "must be >= 0",
     ),
+    # --- output folders (docs/reliability.md, "Output folders")
+    Case(
+        "output folder holding the input data",
+        lambda f: [
+            "identify",
+            f.minimast("mydata/experiment.csv"),
+            "--order",
+            "6",
+            "--out",
+            f.root / "mydata",
+            "--force",
+        ],
+        "holds the input",
+    ),
+    Case(
+        "output folder holding other files",
+        lambda f: [
+            "identify",
+            f.minimast(),
+            "--order",
+            "6",
+            "--out",
+            f.folder("notes", **{"notes.txt": "mine"}),
+        ],
+        "holds files that intervalsysid did not write (notes.txt)",
+    ),
+    Case(
+        "output folder holding other files, with --force",
+        lambda f: [
+            "identify",
+            f.minimast(),
+            "--order",
+            "6",
+            "--out",
+            f.folder("notes2", **{"notes.txt": "mine"}),
+            "--force",
+        ],
+        "--force replaces only an earlier result",
+    ),
+    Case(
+        "output path that is a file",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--out", f.text("o.txt", "x")],
+        "is a file",
+    ),
+    Case(
+        "dangling symbolic link as output folder",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--out", f.link("dl", "gone")],
+        "which does not exist",
+    ),
+    Case(
+        "current folder as output folder",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--out", ".", "--force"],
+        "the current folder or one that holds it",
+    ),
+    Case(
+        "output folder name too long",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--out", "x" * 300],
+        "longer than file systems allow (255)",
+    ),
+    Case(
+        "output folder claimed by another run",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--out-locked"],
+        "is being written by another intervalsysid run",
+    ),
+    # --- crashes of version 0.1
+    Case(
+        "deeply nested family JSON",
+        lambda f: ["analyze", f.text("deep.json", "[" * 100_000 + "]" * 100_000)],
+        "nested too deeply",
+    ),
+    Case(
+        "negative bootstrap seed",
+        lambda f: ["run", f.minimast(), "--order", "6", "--bootstrap-seed", "-1"],
+        "--bootstrap-seed -1 must be >= 0",
+    ),
+    Case(
+        "negative demo seed",
+        lambda f: ["demo", "minimast", "--seed", "-1"],
+        "seed -1 must be an integer >= 0",
+    ),
+    Case(
+        "TOML array where a number belongs",
+        lambda f: ["run", f.minimast(), "--config", f.text("a.toml", "order = [6]\n")],
+        "setting 'order' in",
+    ),
+    Case(
+        "TOML date where a number belongs",
+        lambda f: [
+            "identify",
+            f.minimast(),
+            "--order",
+            "6",
+            "--config",
+            f.text("d.toml", "dt = 1979-05-27\n"),
+        ],
+        "must be a number, got a date",
+    ),
+    Case(
+        "TOML fraction where an integer belongs",
+        lambda f: ["identify", f.minimast(), "--config", f.text("f.toml", "order = 6.5\n")],
+        "must be an integer, got a number (6.5)",
+    ),
+    Case(
+        "TOML boolean where an integer belongs",
+        lambda f: ["identify", f.minimast(), "--config", f.text("b.toml", "order = true\n")],
+        "must be an integer, got a boolean",
+    ),
+    Case(
+        "TOML setting in both spellings",
+        lambda f: [
+            "identify",
+            f.minimast(),
+            "--order",
+            "6",
+            "--config",
+            f.text("two.toml", "num-degree = 5\nnum_degree = 5\n"),
+        ],
+        "are the same setting",
+    ),
+    Case(
+        "negative inner bootstrap in TOML",
+        lambda f: [
+            "run",
+            f.minimast(),
+            "--order",
+            "6",
+            "--config",
+            f.text("ib.toml", "inner_bootstrap = -5\n"),
+        ],
+        "--inner-bootstrap -5 must be >= 0",
+    ),
+    Case(
+        "frequency grid of too many points",
+        lambda f: [
+            "analyze",
+            f.json("g5.json", GOOD_FAMILY),
+            "--freq-hz",
+            "0:1:99999999999999999999",
+        ],
+        "above the limit of 1000000",
+    ),
+    Case(
+        "frequency grid up to 1e308 Hz",
+        lambda f: [
+            "analyze",
+            f.json("s1.json", {**GOOD_FAMILY, "domain": "s", "dt": None}),
+            "--freq-hz",
+            "0:1e308:10",
+        ],
+        "at most 1e+99 Hz",
+    ),
+    # --- resource limits
+    Case(
+        "bootstrap above the limit",
+        lambda f: ["run", f.minimast(), "--order", "6", "--bootstrap", "1000000000"],
+        "above the limit of 100000",
+    ),
+    Case(
+        "double bootstrap above the limit",
+        lambda f: [
+            "run",
+            f.minimast(),
+            "--order",
+            "6",
+            "--bootstrap",
+            "100000",
+            "--calibration-draws",
+            "100000",
+        ],
+        "above the limit of 1000000",
+    ),
+    Case(
+        "demo with too many samples",
+        lambda f: ["demo", "minimast", "--samples", "2000000000"],
+        "above the limit of 10000000 samples",
+    ),
+    Case(
+        "record needing more memory than is available",
+        lambda f: ["identify", f.minimast(), "--order", "6"],
+        "more than the 1.0 MB available",
+        env=(("INTERVALSYSID_MAX_MEMORY", "1M"),),
+    ),
+    Case(
+        "analysis needing more memory than is available",
+        lambda f: ["analyze", f.json("g6.json", GOOD_FAMILY), "--freq-hz", "0:5:1000000"],
+        "more than the 104.9 MB available",
+        env=(("INTERVALSYSID_MAX_MEMORY", "100M"),),
+    ),
+    Case(
+        "order above the limit",
+        lambda f: ["identify", f.minimast(), "--order", "500"],
+        "above the limit of 100",
+    ),
+    Case(
+        "observer order above the limit",
+        lambda f: ["identify", f.minimast(), "--order", "6", "--observer-order", "100000"],
+        "above the limit of 4000",
+    ),
+    Case(
+        "family with too many basis polynomials",
+        lambda f: [
+            "analyze",
+            f.json(
+                "kb.json",
+                {
+                    **GOOD_FAMILY,
+                    "denominator": {
+                        "nominal": [1.0, -0.5],
+                        "basis": [[0.0, 1.0]] * 5001,
+                        "lower": [0.0] * 5001,
+                        "upper": [0.0] * 5001,
+                    },
+                },
+            ),
+        ],
+        "above the limit of 5000",
+    ),
+    Case(
+        "family of too high a degree",
+        lambda f: [
+            "analyze",
+            f.json("kd.json", {**GOOD_FAMILY, "denominator": [1.0] + [0.0] * 100_000}),
+        ],
+        "above the limit of 101",
+    ),
+    Case(
+        "too many families in one file",
+        lambda f: [
+            "analyze",
+            f.json("many.json", {"families": {f"f{k}": GOOD_FAMILY for k in range(65)}}),
+        ],
+        "above the limit of 64",
+    ),
+    Case(
+        ".npz member declaring more data than it holds",
+        lambda f: ["identify", f.npz_declaring("zb.npz", (10**9,)), "--order", "2", "--dt", "1"],
+        "the file is damaged",
+    ),
+    Case(
+        "/dev/zero as data",
+        lambda f: ["identify", "/dev/zero", "--order", "2"],
+        "is a character device",
+    ),
+    Case(
+        "FIFO as data",
+        lambda f: ["identify", f.fifo("pipe.csv"), "--order", "2"],
+        "is a FIFO",
+    ),
+    # --- silent misbehaviour of version 0.1
+    Case(
+        "CSV row longer than the header",
+        lambda f: ["identify", f.text("lr.csv", "t,u,y\n0,1,2\n0.02,1,2,3\n"), "--order", "1"],
+        "has 4 fields where the header row has 3",
+    ),
+    Case(
+        "two columns of the same name",
+        lambda f: ["identify", f.text("dup.csv", "t,u,u,y\n0,1,2,3\n"), "--order", "1"],
+        "has 2 columns named 'u'",
+    ),
+    Case(
+        "complex variable",
+        lambda f: _identify_archive(
+            f.npz("cx.npz", u=RNG.standard_normal(50) + 1j, y=RNG.standard_normal(50))
+        ),
+        "is complex",
+    ),
+    Case(
+        "text variable",
+        lambda f: _identify_archive(
+            f.npz("tx.npz", u=np.array(["a", "b"]), y=RNG.standard_normal(50))
+        ),
+        "is text",
+    ),
+    Case(
+        "empty variable",
+        lambda f: _identify_archive(f.npz("em.npz", u=np.zeros(0), y=RNG.standard_normal(50))),
+        "is empty",
+    ),
+    Case(
+        "MATLAB struct",
+        lambda f: _identify_archive(
+            f.mat("st.mat", u={"a": np.ones(3)}, y=RNG.standard_normal(50))
+        ),
+        "is a struct",
+    ),
+    Case(
+        "MATLAB cell array",
+        lambda f: _identify_archive(
+            f.mat("ce.mat", u=np.array([np.ones(2), "x"], dtype=object), y=RNG.standard_normal(50))
+        ),
+        "is a cell array",
+    ),
+    Case(
+        "MATLAB sparse matrix",
+        lambda f: _identify_archive(f.mat("sp.mat", u=_sparse_eye(50), y=RNG.standard_normal(50))),
+        "is a sparse matrix",
+    ),
 ]
+
+
+def _identify_archive(path: Path) -> list:
+    return ["identify", path, "--order", "2", "--dt", "1"]
+
+
+def _sparse_eye(n: int):
+    from scipy import sparse
+
+    return sparse.csr_matrix(np.eye(n))
+
+
+# A result folder as version 0.1 wrote it (no manifest): still one of ours.
+PREVIOUS_RESULT = '{"schema": "intervalsysid.result/1"}'
 
 
 @pytest.fixture
@@ -536,24 +886,45 @@ def files(tmp_path):
     return Files(tmp_path)
 
 
-def _args(case: Case, files: Files, out: Path) -> list[str]:
+@contextmanager
+def prepared(case: Case, files: Files, out: Path) -> Iterator[list[str]]:
+    """The command line of ``case`` (with ``--out out`` unless it names its own), with the
+    state it needs around it: an earlier result, a claim held by "another run", variables
+    of the environment."""
     args = [str(a) for a in case.args(files)]
-    if "--out-exists" in args:
-        args.remove("--out-exists")
-        out.mkdir()
-        (out / "result.json").write_text("{}")
-    return [*args, "--out", str(out)]
+    with ExitStack() as stack:
+        if "--out-exists" in args:
+            args.remove("--out-exists")
+            out.mkdir()
+            (out / "result.json").write_text(PREVIOUS_RESULT)
+        if "--out-locked" in args:
+            args.remove("--out-locked")
+            stack.enter_context(claim_output_dir(out))
+        saved = {k: os.environ.get(k) for k, _ in case.env}
+        os.environ.update(dict(case.env))
+        stack.callback(_restore, saved)
+        yield args if "--out" in args else [*args, "--out", str(out)]
+
+
+def _restore(saved: dict[str, str | None]) -> None:
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
 @pytest.mark.parametrize("debug", [False, True], ids=["plain", "debug"])
-def test_bad_input(case, debug, files, run_cli, tmp_path):
+def test_bad_input(case, debug, files, run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # "--out ." must mean this folder
     out = tmp_path / "out"
-    args = _args(case, files, out)
-    if debug:
-        args.append("--debug")
-    before = {p.name for p in tmp_path.iterdir()}
-    r = run_cli(*args)
+    with prepared(case, files, out) as args:
+        if debug:
+            args.append("--debug")
+        before = _listing(tmp_path)
+        r = run_cli(*args)
+        after = _listing(tmp_path)
     assert r.code == 2, (r.code, r.err)
     lines = r.err.strip().splitlines()
     assert lines and lines[-1].startswith("error: "), r.err
@@ -562,18 +933,24 @@ def test_bad_input(case, debug, files, run_cli, tmp_path):
         assert "Traceback" in r.err
     else:
         assert len(lines) == 1 and "Traceback" not in r.err
-    after = {p.name for p in tmp_path.iterdir()}
-    new = after - before
-    assert not {n for n in new if n.startswith(".out")}, new  # no temporary folders left
+    # Nothing written, nothing removed, nothing changed: the folder is as it was.
+    assert after == before, set(after.items()) ^ set(before.items())
     if case.name == "existing output folder":
-        assert (out / "result.json").read_text() == "{}"  # the previous result untouched
-    else:
-        assert not out.exists()
+        assert (out / "result.json").read_text() == PREVIOUS_RESULT
+
+
+def _listing(root: Path) -> dict[str, object]:
+    """Every path below ``root`` with its kind, size and modification time."""
+    out: dict[str, object] = {}
+    for p in sorted(root.rglob("*")):
+        st = p.lstat()
+        out[str(p.relative_to(root))] = (st.st_mode, st.st_size, st.st_mtime_ns)
+    return out
 
 
 def _doc_rows() -> dict[str, str]:
     rows = {}
-    for line in DOC.read_text().splitlines():
+    for line in DOC.read_text().split("## Faults of the machine")[0].splitlines():
         m = re.match(r"^\| (?!case\b|---)([^|]+?) \| `[^|]*` \| (.+) \|$", line)
         if m:
             rows[m.group(1).strip()] = m.group(2).strip()
@@ -585,3 +962,13 @@ def test_the_docs_table_lists_every_case_with_its_message():
     assert set(rows) == {c.name for c in CASES}
     for c in CASES:
         assert c.message.replace("|", "\\|") in rows[c.name], (c.name, rows[c.name])
+
+
+def test_the_faults_of_the_machine_are_tested_where_the_docs_say():
+    """The second table of docs/bad-input.md names tests of tests/test_outputs.py."""
+    faults = DOC.read_text().split("## Faults of the machine")[1]
+    source = (Path(__file__).parent / "test_outputs.py").read_text()
+    names = re.findall(r"^\| [^|]+ \| `(test_\w+)` \|", faults, flags=re.M)
+    assert len(names) >= 6
+    for name in names:
+        assert f"def {name}(" in source, name

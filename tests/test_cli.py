@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -248,3 +249,93 @@ def test_run_option_defaults_are_the_settings_defaults():
             assert p.default == fields[p.name], p.name
             checked += 1
     assert checked >= 10
+
+
+# ------------------------------------------------------------------ hostile but valid input
+def _files_outside(root: Path, out: Path) -> dict[str, tuple[int, int]]:
+    return {
+        str(p): (p.stat().st_size, p.stat().st_mtime_ns)
+        for p in root.rglob("*")
+        if p.is_file() and out not in p.parents
+    }
+
+
+def test_family_names_from_a_file_never_become_paths(run_cli, tmp_path):
+    from intervalsysid.interval.examples import minimast_standin
+
+    fam = minimast_standin().to_dict()
+    victim = tmp_path / "some" / "dir"
+    victim.mkdir(parents=True)
+    (victim / "victim.png").write_text("precious")
+    (victim / "victim.svg").write_text("precious")
+    names = [
+        f"{victim}/victim.x",  # with_suffix once turned this into victim.png
+        "../../escaped",
+        "a/b/does/not/exist",
+        "plant $\\frac{a}{$ v2",  # invalid mathtext as a title
+        "[bold]markup[/]",
+        "ok",
+    ]
+    src = tmp_path / "families.json"
+    src.write_text(json.dumps({"families": {n: fam for n in names}}))
+    out = tmp_path / "run" / "analysis"
+    before = _files_outside(tmp_path, out)
+    r = run_cli("analyze", src, "--out", out, "--freq-hz", "0.1:10:50")
+    assert r.code == 0, r.err
+    assert _files_outside(tmp_path, out) == before  # nothing outside --out touched
+    assert (victim / "victim.png").read_text() == "precious"
+    assert not list(tmp_path.parent.glob("escaped*"))
+    rec = json.loads((out / "analysis.json").read_text())
+    assert list(rec["families"]) == names  # the names are kept as data
+    stems = [rec["families"][n]["figures"][0].removesuffix("_envelope") for n in names]
+    assert len(set(stems)) == len(names)
+    for stem in stems:
+        assert (out / f"{stem}_envelope.png").is_file() and "/" not in stem
+    assert "[bold]markup[/]" in r.out  # printed as written, not as markup
+
+
+def test_markup_in_a_column_name_and_in_out_is_printed_as_written(run_cli, tmp_path):
+    rng = np.random.default_rng(0)
+    lines = ["t,u,y[/]"] + [f"{k * 0.1},{rng.standard_normal()},{k % 3}" for k in range(200)]
+    (tmp_path / "m.csv").write_text("\n".join(lines))
+    out = tmp_path / "res[/]x"
+    r = run_cli("identify", tmp_path / "m.csv", "--output", "y[/]", "--order", "2", "--out", out)
+    assert r.code == 0, r.err
+    assert "y[/] " in r.out and "res[/]x" in r.out
+    assert (out / "result.json").exists()
+
+
+def test_settings_with_control_characters_read_back(run_cli, tmp_path):
+    # A variable name read from an .npz file may hold a newline: settings.toml must still
+    # be valid TOML that --config reads back.
+    rng = np.random.default_rng(0)
+    np.savez(
+        tmp_path / "d.npz",
+        **{"in\nput": rng.standard_normal(300), "y\x01": rng.standard_normal(300)},
+    )
+    args = ["--input", "in\nput", "--output", "y\x01", "--dt", "0.1", "--order", "2"]
+    r = run_cli("identify", tmp_path / "d.npz", *args, "--out", tmp_path / "a", "-q")
+    assert r.code == 0, r.err
+    r = run_cli("identify", "--config", tmp_path / "a" / "settings.toml", "--out", tmp_path / "b")
+    assert r.code == 0, r.err
+    a = json.loads((tmp_path / "a" / "result.json").read_text())
+    b = json.loads((tmp_path / "b" / "result.json").read_text())
+    assert b["data"]["inputs"] == ["in\nput"] and b["data"]["outputs"] == ["y\x01"]
+    assert a["nominal"]["den"] == b["nominal"]["den"] and a["nominal"]["num"] == b["nominal"]["num"]
+
+
+def test_running_out_of_memory_is_reported_as_such(run_cli, demo_csv, tmp_path, monkeypatch):
+    from intervalsysid import pipeline
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError("Unable to allocate 9.3 GiB for an array")
+
+    monkeypatch.setattr(pipeline, "identify_nominal", exhausted)
+    r = run_cli("identify", demo_csv, "--order", "6", "--out", tmp_path / "o")
+    assert r.code == 2, r.err
+    assert r.err.strip().splitlines() == [
+        "error: out of memory (Unable to allocate 9.3 GiB for an array): the run needs more "
+        "memory than this machine has free; shorten the record, lower --order or --bootstrap, "
+        "or use a machine with more memory"
+    ]
+    assert not (tmp_path / "o").exists()

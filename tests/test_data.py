@@ -170,3 +170,64 @@ def test_loading_a_long_csv_does_not_copy_the_data_more_than_needed(tmp_path):
     data_bytes = d.u.nbytes + d.y.nbytes
     assert d.samples == n and d.dt == pytest.approx(0.01)
     assert peak < 6 * data_bytes, (peak, data_bytes)
+
+
+def test_header_names_made_of_number_letters_are_names(tmp_path):
+    # 'f1', 'a1', 'e', 'inf1' are names; the header test once took them for numbers.
+    lines = ["t,f1,e,a1,nan_count"] + [f"{k * 0.1},{(-1) ** k},{k},{k % 3},0" for k in range(50)]
+    (tmp_path / "h.csv").write_text("\n".join(lines))
+    d = load_data(tmp_path / "h.csv", inputs="f1", outputs="a1")
+    assert d.input_names == ("f1",) and d.samples == 50 and d.dt == pytest.approx(0.1)
+
+
+def test_a_latin_1_csv_is_read(tmp_path):
+    lines = ["t,u,y,température"] + [f"{k * 0.1},{(-1) ** k},{k % 3},{k}" for k in range(50)]
+    (tmp_path / "l.csv").write_bytes("\n".join(lines).encode("latin-1"))
+    d = load_data(tmp_path / "l.csv", outputs="température")
+    assert d.output_names == ("température",) and d.y[-1, 0] == 49
+
+
+def test_comments_blank_lines_and_crlf_pass_the_row_check(tmp_path):
+    rows = [
+        f"{k * 0.1},{(-1) ** k},{k % 3}" + (" # a,b,c" if k % 7 == 0 else "") for k in range(50)
+    ]
+    text = "\r\n".join(["# made by hand, with commas", "t,u,y", "", *rows, "# end, done", ""])
+    (tmp_path / "c.csv").write_text(text)
+    assert load_data(tmp_path / "c.csv").samples == 50
+    # whitespace-separated: a row with an extra field is refused
+    (tmp_path / "w.txt").write_text("t u y\n0 1 2\n0.1 2 3 4\n")
+    with pytest.raises(InputError, match="line 3 of 'w.txt' has 4 fields"):
+        load_data(tmp_path / "w.txt")
+
+
+def test_a_very_long_row_is_refused_without_reading_it_whole(tmp_path):
+    from intervalsysid.data import MAX_LINE_BYTES
+
+    with open(tmp_path / "x.csv", "w") as fh:
+        fh.write("t,u,y\n0,1,2\n")
+        fh.write("0.1,2,3" + ",4" * (MAX_LINE_BYTES // 2 + 10) + "\n")
+    with pytest.raises(InputError, match="line 3 of 'x.csv' is longer than 1 MB"):
+        load_data(tmp_path / "x.csv")
+
+
+def test_only_the_chosen_variables_of_an_archive_are_read(tmp_path, monkeypatch):
+    rng = np.random.default_rng(0)
+    np.savez(
+        tmp_path / "d.npz",
+        u=rng.standard_normal(100),
+        y=rng.standard_normal(100),
+        big=np.zeros((1000, 1000)),
+        dt=0.5,
+    )
+    from intervalsysid import data as data_module
+
+    read: list[list[str]] = []
+    original = data_module._Variables._read_npz
+
+    def spy(self, names):
+        read.append(list(names))
+        return original(self, names)
+
+    monkeypatch.setattr(data_module._Variables, "_read_npz", spy)
+    d = load_data(tmp_path / "d.npz")
+    assert d.dt == 0.5 and sorted(n for names in read for n in names) == ["dt", "u", "y"]

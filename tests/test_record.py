@@ -75,6 +75,8 @@ def test_same_seed_same_bytes(run_cli, tmp_path):
         "data.csv",
         "report.html",
         "settings.toml",
+        "model.mat",
+        ".intervalsysid",
         "envelope_discrete_structure2.png",
         "clusters_discrete_structure2.svg",
     ):

@@ -10,9 +10,12 @@ written to a temporary folder and moved into place only when the run succeeded.
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -53,12 +56,15 @@ def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None)
         return
     from .config import read_settings, settings_for_command
 
+    ctx.meta[_CONFIG_KEY] = value
     options: dict[str, str] = {}
     multiple = []
+    kinds: dict[str, Any] = {}
     for p in ctx.command.params:
         if p.name is None or p.name in _RUN_CONTROL:
             continue
         options[p.name] = p.name
+        kinds[p.name] = _param_kind(p)
         for opt in getattr(p, "opts", []):
             if opt.startswith("--"):
                 options[opt[2:].replace("-", "_")] = p.name
@@ -66,8 +72,22 @@ def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None)
             multiple.append(p.name)
     if "data_file" in options:
         options["data"] = "data_file"
-    mapped = settings_for_command(read_settings(value), options, multiple, str(value))
+    mapped = settings_for_command(read_settings(value), options, multiple, str(value), kinds)
     ctx.default_map = {**(ctx.default_map or {}), **mapped}
+
+
+def _param_kind(p: click.Parameter) -> Any:
+    """The Python type a settings-file value of ``p`` must have (see ``settings_for_command``)."""
+    if getattr(p, "is_flag", False):
+        return bool
+    t = p.type
+    if isinstance(t, click.Choice):
+        return tuple(t.choices)
+    if isinstance(t, click.types.IntParamType):
+        return int
+    if isinstance(t, click.types.FloatParamType):
+        return float
+    return str
 
 
 def _config_option(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -420,14 +440,28 @@ def _load(kw: dict[str, Any]) -> Any:
     )
 
 
-def _start(kw: dict[str, Any]) -> tuple[_Say, Any]:
-    """Refuse an output folder that holds a result before any work; the terminal and timer."""
-    from .outputs import check_output_dir
+def _start(kw: dict[str, Any], *inputs: Any) -> tuple[_Say, Any]:
+    """Claim the output folder before any work (checked and locked until the command ends);
+    the terminal and the timer.
+
+    ``inputs`` are the files the command reads: a folder that holds one is never replaced.
+    """
+    from .outputs import claim_output_dir
     from .pipeline import StageTimer
 
-    check_output_dir(kw["out"], kw["force"])
+    ctx = click.get_current_context()
+    config = ctx.meta.get(_CONFIG_KEY)
+    files = [f for f in (*inputs, config) if f is not None]
+    folder = ctx.with_resource(claim_output_dir(kw["out"], kw["force"], files))
+    ctx.meta[_OUT_KEY] = folder
+    if isinstance(ctx.obj, dict):
+        ctx.obj["out"] = folder  # main() says whether an interrupted run had written it
     say = _Say(kw["quiet"])
     return say, StageTimer(on_stage=say.stage)
+
+
+_OUT_KEY = "intervalsysid.out"
+_CONFIG_KEY = "intervalsysid.config"
 
 
 def _write_outputs(
@@ -443,10 +477,11 @@ def _write_outputs(
     ``write_more(folder, record)`` writes what else the command produces (figures, the
     report) from the final record.
     """
-    from .outputs import atomic_output_dir, write_json
+    from .outputs import write_json
 
-    with timer.stage("write outputs"), atomic_output_dir(kw["out"], kw["force"]) as tmp:
-        used = _write_settings(tmp, click.get_current_context(), command, resolved)
+    ctx = click.get_current_context()
+    with timer.stage("write outputs"), ctx.meta[_OUT_KEY].writing(command) as tmp:
+        used = _write_settings(tmp, ctx, command, resolved)
         final = _with_settings_used(record, used)
         if write_more is not None:
             write_more(tmp, final)
@@ -492,7 +527,7 @@ def demo_minimast_cmd(**kw: Any) -> None:
     """
     from .data import write_csv
     from .examples import minimast
-    from .pipeline import quantify, true_response_check
+    from .pipeline import check_run_memory, quantify, true_response_check
     from .record import ARRAYS_FILE, benchmark_record, provenance_record, quantify_record
 
     say, timer = _start(kw)
@@ -506,6 +541,8 @@ def demo_minimast_cmd(**kw: Any) -> None:
     )
     if not (pn >= 0 and mn >= 0):
         raise InputError("noise levels must be >= 0: pass --process-noise/--measurement-noise")
+    minimast.check_request(kw["seed"], kw["samples"])
+    check_run_memory(kw["samples"])
     ident = _identify_settings(kw, num_degree=kw["order"] - 1)
     unc = _uncertainty_settings(
         kw, default_bound=minimast.paper_tables()["nonparametric_bound_constant"]
@@ -564,7 +601,7 @@ def identify_cmd(**kw: Any) -> None:
     from .pipeline import identify
     from .record import identify_record
 
-    say, timer = _start(kw)
+    say, timer = _start(kw, kw["data_file"])
     with timer.stage("load data"):
         data = _load(kw)
     result = identify(data, _identify_settings(kw), timer)
@@ -587,7 +624,7 @@ def run_cmd(**kw: Any) -> None:
     from .pipeline import quantify
     from .record import ARRAYS_FILE, quantify_record
 
-    say, timer = _start(kw)
+    say, timer = _start(kw, kw["data_file"])
     unc = _uncertainty_settings(kw)
     ident = _identify_settings(kw)
     with timer.stage("load data"):
@@ -635,12 +672,12 @@ def run_cmd(**kw: Any) -> None:
 def analyze_cmd(**kw: Any) -> None:
     """Envelopes, root clusters and robust stability of an interval family."""
     from .interval import analyze_family, load_controller
-    from .outputs import atomic_output_dir, write_json
-    from .pipeline import load_families, parse_frequency_grid
+    from .outputs import safe_stem, write_json
+    from .pipeline import check_analysis_memory, load_families, parse_frequency_grid
     from .record import provenance_record
     from .report.figures import save_figure
 
-    say, timer = _start(kw)
+    say, timer = _start(kw, kw["family_file"], kw["controller"])
     with timer.stage("load family"):
         families = load_families(kw["family_file"], kw["family_name"])
         controller = load_controller(kw["controller"]) if kw["controller"] else None
@@ -652,12 +689,20 @@ def analyze_cmd(**kw: Any) -> None:
                     f"no family in '{kw['family_file']}' is in the controller's domain "
                     f"'{controller.domain}': give a controller of the families' domain"
                 )
+    grids = {
+        name: parse_frequency_grid(kw["freq_hz"], kw["log_grid"], fam)
+        for name, fam in families.items()
+    }
+    check_analysis_memory(families, grids)
     results = {}
     for name, fam in families.items():
         with timer.stage(f"analysis of {name}"):
-            grid = parse_frequency_grid(kw["freq_hz"], kw["log_grid"], fam)
-            results[name] = analyze_family(fam, controller, grid)
+            results[name] = analyze_family(fam, controller, grids[name])
     single = len(results) == 1
+    # Family names come from a file: they name figures only through a sanitised stem.
+    stems: dict[str, str] = {}
+    for name in results:
+        stems[name] = "" if single else safe_stem(name, stems.values()) + "_"
     record: dict[str, Any] = {"schema": "intervalsysid.analysis/1"}
     if controller is not None:
         record["controller"] = controller.to_dict()
@@ -665,19 +710,45 @@ def analyze_cmd(**kw: Any) -> None:
         ((name, res),) = results.items()
         record["family"] = name
         record.update(res.to_dict())
+        record["figures"] = ["envelope", "root_clusters"]
     else:
-        record["families"] = {name: res.to_dict() for name, res in results.items()}
+        record["families"] = {
+            name: {
+                **res.to_dict(),
+                "figures": [f"{stems[name]}envelope", f"{stems[name]}root_clusters"],
+            }
+            for name, res in results.items()
+        }
     record["provenance"] = provenance_record(
         {"family_path": str(Path(kw["family_file"]).resolve())}
     )
-    with timer.stage("write outputs"), atomic_output_dir(kw["out"], kw["force"]) as tmp:
+    ctx = click.get_current_context()
+    with timer.stage("write outputs"), ctx.meta[_OUT_KEY].writing("analyze") as tmp:
         write_json(tmp / "analysis.json", record)
         for name, res in results.items():
-            prefix = "" if single else f"{name}_"
-            save_figure(res.plot_envelope(title=name), tmp / f"{prefix}envelope")
-            save_figure(res.plot_root_clusters(), tmp / f"{prefix}root_clusters")
+            title = _printable(name)
+            save_figure(res.plot_envelope(title=title), tmp / f"{stems[name]}envelope")
+            save_figure(res.plot_root_clusters(), tmp / f"{stems[name]}root_clusters")
     say.analysis(results, kw["out"], controller is not None)
     say.timings(timer, kw["timings"])
+
+
+def _g(x: float | None) -> str:
+    """A number of a record for the terminal (``None`` is JSON's infinity)."""
+    return "inf" if x is None else f"{x:.4g}"
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters written as escapes (``\\n``, ``\\x1b``): a name read
+    from a file can neither break a line nor send a terminal control sequence."""
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
+
+
+def _plain(value: Any) -> str:
+    """``value`` as literal text in a rich string: a name like ``y[/]`` is not markup."""
+    from rich.markup import escape
+
+    return escape(_printable(str(value)))
 
 
 class _Say:
@@ -691,7 +762,7 @@ class _Say:
 
     def stage(self, name: str) -> None:
         if not self.quiet:
-            self.console.print(f"[dim]-[/dim] {name}")
+            self.console.print(f"[dim]-[/dim] {_plain(name)}")
 
     def summary(
         self, result: Any, out: Path, quantified: Any = None, benchmark: Any = None
@@ -726,7 +797,7 @@ class _Say:
             )
         c.print(table)
         fits = ", ".join(
-            f"{name} {f:.2f} %"
+            f"{_plain(name)} {f:.2f} %"
             for name, f in zip(data.output_names, result.fit_percent, strict=True)
         )
         c.print(f"Simulation fit: {fits}")
@@ -735,8 +806,8 @@ class _Say:
             self._uncertainty(quantified, benchmark)
             warnings = quantified.warnings
         for w in warnings:
-            c.print(f"[yellow]warning:[/yellow] {w}")
-        c.print(f"Wrote {out / 'result.json'}")
+            c.print(f"[yellow]warning:[/yellow] {_plain(w)}")
+        c.print(f"Wrote {_plain(out / 'result.json')}")
 
     def _uncertainty(self, q: Any, benchmark: Any) -> None:
         c = self.console
@@ -801,7 +872,7 @@ class _Say:
             what = "closed loop" if closed_loop else "family"
             verdict = "robustly stable" if st.robustly_stable else "[red]NOT robustly stable[/red]"
             c.print(
-                f"\n[bold]{name}[/bold] ({res.family.domain}): {what} {verdict} "
+                f"\n[bold]{_plain(name)}[/bold] ({res.family.domain}): {what} {verdict} "
                 f"({st.method}), stability margin {st.margin:.4g}"
             )
             table = Table(title="Root clusters (upper half plane)", title_justify="left")
@@ -813,7 +884,7 @@ class _Say:
                     continue
                 k += 1
                 f, z = cl["frequency_hz"], cl["damping_ratio"]
-                table.add_row(str(k), f"{f[0]:.4g} - {f[1]:.4g}", f"{z[0]:.4g} - {z[1]:.4g}")
+                table.add_row(str(k), f"{_g(f[0])} - {_g(f[1])}", f"{_g(z[0])} - {_g(z[1])}")
             c.print(table)
             env = res.envelope
             if env.unbounded.any():
@@ -822,13 +893,13 @@ class _Say:
                     f"{int(env.unbounded.sum())} of {env.frequency_hz.size} frequencies "
                     "(a member has a pole on the boundary there)"
                 )
-        c.print(f"Wrote {out / 'analysis.json'} and the figures")
+        c.print(f"Wrote {_plain(out / 'analysis.json')} and the figures")
 
     def timings(self, timer: Any, show: bool = True) -> None:
         if not show:
             return
         for name, t in timer.stages:
-            self.console.print(f"  {t * 1e3:9.1f} ms  {name}")
+            self.console.print(f"  {t * 1e3:9.1f} ms  {_plain(name)}")
         self.console.print(f"  {timer.total * 1e3:9.1f} ms  total")
 
 
@@ -836,18 +907,96 @@ def _debug_requested(argv: Sequence[str]) -> bool:
     return "--debug" in argv or os.environ.get("INTERVALSYSID_DEBUG", "") not in ("", "0")
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP: unwinds like Ctrl-C, so that temporary outputs are removed."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextmanager
+def _clean_exit_on_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`Terminated` while a command runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    sigs = [getattr(signal, n) for n in names]
+
+    def handler(signum: int, frame: Any) -> None:
+        for sig in sigs:  # a second signal must not interrupt the cleanup
+            signal.signal(sig, signal.SIG_IGN)
+        raise Terminated(signum)
+
+    old = {sig: signal.signal(sig, handler) for sig in sigs}
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+def _matplotlib_config_dir() -> None:
+    """A private, reused matplotlib folder when the user's cannot be written (read-only HOME).
+
+    Matplotlib would otherwise make a new temporary folder on every run and say so on
+    stderr, even under ``--quiet``.
+    """
+    if "MPLCONFIGDIR" in os.environ:
+        return
+    home = Path.home() if "HOME" in os.environ else None
+    for env, default in (("XDG_CONFIG_HOME", ".config"), ("XDG_CACHE_HOME", ".cache")):
+        base = os.environ.get(env) or (str(home / default) if home else "")
+        d = Path(base, "matplotlib")
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            break
+        if not (d.is_dir() and os.access(d, os.W_OK)):
+            break
+    else:
+        return
+    import tempfile
+
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    private = Path(tempfile.gettempdir(), f"intervalsysid-matplotlib-{uid}")
+    try:
+        private.mkdir(mode=0o700, exist_ok=True)
+        st = os.lstat(private)
+        ours = not os.path.islink(private) and (not hasattr(os, "getuid") or st.st_uid == uid)
+    except OSError:
+        ours = False
+    if not ours:
+        import atexit
+        import shutil
+
+        private = Path(tempfile.mkdtemp(prefix="intervalsysid-matplotlib-"))
+        atexit.register(shutil.rmtree, private, True)
+    os.environ["MPLCONFIGDIR"] = str(private)
+
+
+def _interrupted(state: dict[str, Any], what: str) -> str:
+    folder = state.get("out")
+    if folder is not None and folder.committed:
+        return f"error: {what} after the results were written to '{folder.shown}'"
+    return f"error: {what}; no output was written"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``intervalsysid`` command; returns the exit status."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = _debug_requested(args)
+    _matplotlib_config_dir()
     from threadpoolctl import threadpool_limits
 
+    state: dict[str, Any] = {}
     try:
         # The linear algebra here is many small problems: one BLAS thread is several times
         # faster than threads contending (measured 4 ms against 18 ms per identification on
         # two busy cores), and the commands spread their own work over the cores.
-        with threadpool_limits(1):
-            rv = cli.main(args=args, prog_name="intervalsysid", standalone_mode=False)
+        with threadpool_limits(1), _clean_exit_on_signals():
+            rv = cli.main(args=args, prog_name="intervalsysid", standalone_mode=False, obj=state)
         code = rv if isinstance(rv, int) else 0
     except InputError as exc:
         if debug:
@@ -864,8 +1013,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         click.echo(f"error: {' '.join(exc.format_message().split())}{hint}", err=True)
         code = EXIT_INPUT
     except (click.exceptions.Abort, KeyboardInterrupt):
-        click.echo("error: interrupted; no output was written", err=True)
+        click.echo(_interrupted(state, "interrupted"), err=True)
         code = EXIT_INTERRUPT
+    except Terminated as exc:
+        name = signal.Signals(exc.signum).name
+        click.echo(_interrupted(state, f"stopped by {name}"), err=True)
+        code = 128 + exc.signum
+    except MemoryError as exc:
+        if debug:
+            traceback.print_exc()
+        detail = " ".join(str(exc).split())
+        click.echo(
+            "error: out of memory"
+            + (f" ({detail})" if detail else "")
+            + ": the run needs more memory than this machine has free; shorten the record, "
+            "lower --order or --bootstrap, or use a machine with more memory",
+            err=True,
+        )
+        code = EXIT_INPUT
     except Exception as exc:  # a bug, not bad input: say so, keep it to one line
         if debug:
             traceback.print_exc()

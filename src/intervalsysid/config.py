@@ -21,10 +21,13 @@ import math
 import os
 import tomllib
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .files import check_input_file
+
+MAX_SETTINGS_BYTES = 1 << 20
+"""Largest settings file read (a settings file is a few hundred bytes)."""
 
 __all__ = ["dump_toml", "read_settings", "settings_for_command"]
 
@@ -45,9 +48,7 @@ def read_settings(path: str | os.PathLike[str]) -> dict[str, Any]:
     >>> read_settings(f)
     {'order': 6, 'weighting': 'levy'}
     """
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"settings file '{p}' does not exist: check the --config path")
+    p = check_input_file(path, "settings file", MAX_SETTINGS_BYTES)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -57,6 +58,8 @@ def read_settings(path: str | os.PathLike[str]) -> dict[str, Any]:
         ) from exc
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read settings file '{p}' ({exc})") from exc
+    except RecursionError:
+        raise InputError(f"settings file '{p.name}' is nested too deeply: fix it") from None
     for key, value in data.items():
         if isinstance(value, dict):
             raise InputError(
@@ -78,11 +81,75 @@ def _ranges_text(value: Any, where: str) -> str:
     return ",".join(f"{lo!r}:{hi!r}" for lo, hi in pairs)
 
 
+_KIND_NAMES = {bool: "a boolean", int: "an integer", float: "a number", str: "a string"}
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return f"a {type(value).__name__}"  # TOML dates and times
+
+
+def _shown(value: Any) -> str:
+    """A value as it is written in TOML (``true``, ``1979-05-27``, ``[6]``)."""
+    iso = getattr(value, "isoformat", None)
+    if callable(iso):
+        return str(iso())
+    try:
+        return _toml_value(value)
+    except (TypeError, ValueError):
+        return repr(value)
+
+
+def _check_kind(key: str, value: Any, kind: Any, multiple: bool, source: str) -> None:
+    """Refuse a value of the wrong type (``order = 6.5``, ``order = true``, ``dt = 1979-05-27``)."""
+    if multiple:
+        if isinstance(value, str) or (
+            isinstance(value, list) and all(isinstance(v, str) for v in value)
+        ):
+            return
+        raise InputError(
+            f"setting '{key}' in '{source}' must be a string or an array of strings, got "
+            f'{_type_name(value)} ({_shown(value)}): e.g. {key} = "u" or {key} = ["u1", "u2"]'
+        )
+    if isinstance(kind, (list, tuple)):  # a choice
+        if isinstance(value, str) and value in kind:
+            return
+        choices = ", ".join(f'"{c}"' for c in kind)
+        raise InputError(
+            f"setting '{key}' in '{source}' must be one of {choices}, got {_shown(value)}"
+        )
+    if kind is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif kind is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif kind is bool:
+        ok = isinstance(value, bool)
+    elif kind is str:
+        ok = isinstance(value, str)
+    else:
+        return
+    if not ok:
+        raise InputError(
+            f"setting '{key}' in '{source}' must be {_KIND_NAMES[kind]}, got "
+            f"{_type_name(value)} ({_shown(value)}): fix the value"
+        )
+
+
 def settings_for_command(
     data: Mapping[str, Any],
     options: Mapping[str, str],
     multiple: Iterable[str],
     source: str,
+    kinds: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Map settings-file keys onto a command's parameter names (a click ``default_map``).
 
@@ -96,25 +163,81 @@ def settings_for_command(
         Parameters that take several values (a string becomes a one-item list).
     source : str
         The file, for messages.
+    kinds : mapping, optional
+        Parameter name -> the type its value must have: ``int``, ``float``, ``bool``,
+        ``str``, or a tuple of the accepted strings.
 
     Raises
     ------
     InputError
-        An unknown key, naming the valid ones.
+        An unknown key (naming the valid ones), a key given twice under two spellings, or a
+        value of the wrong type.
+
+    Examples
+    --------
+    >>> settings_for_command({"num-degree": 5}, {"num_degree": "num_degree"}, [], "s.toml",
+    ...                      {"num_degree": int})
+    {'num_degree': 5}
+    >>> settings_for_command({"num_degree": 5.5}, {"num_degree": "num_degree"}, [], "s.toml",
+    ...                      {"num_degree": int})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    intervalsysid.errors.InputError: setting 'num_degree' in 's.toml' must be an integer, ...
     """
     multi = set(multiple)
     out: dict[str, Any] = {}
+    given: dict[str, str] = {}
     for key, value in data.items():
         name = options.get(key) or options.get(key.replace("-", "_"))
         if name is None:
             valid = ", ".join(sorted({k for k in options if "-" not in k}))
             raise InputError(f"unknown setting '{key}' in '{source}': valid settings are {valid}")
+        if name in given:
+            raise InputError(
+                f"settings '{given[name]}' and '{key}' in '{source}' are the same setting: "
+                "keep one of them"
+            )
+        given[name] = key
         if name == "ranges":
             value = _ranges_text(value, source)
+        elif kinds is not None:
+            _check_kind(key, value, kinds.get(name), name in multi, source)
         if name in multi and isinstance(value, str):
             value = [value]
         out[name] = value
     return out
+
+
+_TOML_ESCAPES = {
+    "\\": "\\\\",
+    '"': '\\"',
+    "\b": "\\b",
+    "\t": "\\t",
+    "\n": "\\n",
+    "\f": "\\f",
+    "\r": "\\r",
+}
+
+
+def _toml_string(text: str) -> str:
+    r"""A TOML basic string: every control character escaped (a name may hold a newline).
+
+    Examples
+    --------
+    >>> print(_toml_string('a"b\nc' + chr(1)))
+    "a\"b\nc\u0001"
+    """
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        elif 0xD800 <= ord(ch) <= 0xDFFF:
+            out.append("\\uFFFD")  # a lone surrogate (from undecodable bytes) is not text
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def _toml_value(value: Any) -> str:
@@ -127,8 +250,7 @@ def _toml_value(value: Any) -> str:
             raise ValueError("TOML settings must be finite")
         return repr(value)
     if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
-        return f'"{escaped}"'
+        return _toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {type(value).__name__} to TOML")

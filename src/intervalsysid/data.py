@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import os
@@ -38,6 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
+from .files import check_input_file
+from .resources import check_memory, format_bytes
 
 __all__ = ["IOData", "load_data", "parse_specs", "write_csv"]
 
@@ -256,11 +259,7 @@ def load_data(
         Missing or unreadable file, unknown column/variable, non-numeric cell, non-uniform
         or non-increasing time, missing ``dt``, and everything :class:`IOData` checks.
     """
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"data file '{p}' does not exist: check the path")
-    if p.is_dir():
-        raise InputError(f"'{p}' is a directory, not a data file: give the file's path")
+    p = check_input_file(path, "data file")
     in_specs = parse_specs(inputs) or ["u"]
     out_specs = parse_specs(outputs) or ["y"]
     suffix = p.suffix.lower()
@@ -322,21 +321,46 @@ def _resolve_dt(
     return float(known)
 
 
-def _read_header(p: Path) -> tuple[list[str], str | None, int]:
-    """Column names, delimiter (None = whitespace) and the header's line number."""
+MAX_LINE_BYTES = 1 << 20
+"""Longest line of a CSV file (a row of thousands of channels is far below)."""
+
+
+def _text_encoding(p: Path) -> str:
+    """UTF-8 (with or without a byte-order mark) when the file decodes as it, else Latin-1.
+
+    A file with NUL bytes is binary, not a table.
+    """
     try:
-        with p.open("r", encoding="utf-8-sig", newline="") as fh:
-            lineno = 0
-            for line in fh:
-                lineno += 1
-                if line.strip() and not line.lstrip().startswith("#"):
-                    break
-            else:
-                raise InputError(f"'{p.name}' is empty: give a CSV file with a header row and data")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"'{p.name}' is not a text file: give a CSV file, .npz or .mat") from exc
+        with p.open("rb") as fh:
+            head = fh.read(MAX_LINE_BYTES)
     except PermissionError as exc:
         raise InputError(f"cannot read '{p}': permission denied") from exc
+    if b"\x00" in head:
+        raise InputError(f"'{p.name}' is not a text file: give a CSV file, .npz or .mat")
+    try:
+        # A head cut inside a character is fine; the end of a whole file is not.
+        codecs.getincrementaldecoder("utf-8")().decode(head, final=len(head) < MAX_LINE_BYTES)
+    except UnicodeDecodeError:
+        return "latin-1"  # e.g. a header with 'é' written by a Windows program
+    return "utf-8-sig"
+
+
+def _read_header(p: Path, encoding: str) -> tuple[list[str], str | None, int]:
+    """Column names, delimiter (None = whitespace) and the header's line number."""
+    with p.open("r", encoding=encoding, newline="") as fh:
+        lineno = 0
+        while True:
+            line = fh.readline(MAX_LINE_BYTES)
+            if not line:
+                raise InputError(f"'{p.name}' is empty: give a CSV file with a header row and data")
+            lineno += 1
+            if len(line) >= MAX_LINE_BYTES and not line.endswith("\n"):
+                raise InputError(
+                    f"line {lineno} of '{p.name}' is longer than {MAX_LINE_BYTES // 2**20} MB: "
+                    "a header row names the columns; check the file"
+                )
+            if line.strip() and not line.lstrip().startswith("#"):
+                break
     header = line.strip()
     delim: str | None
     if "," in header:
@@ -355,7 +379,84 @@ def _read_header(p: Path) -> tuple[list[str], str | None, int]:
     return names, delim, lineno
 
 
-_NUMBER = re.compile(r"^[\s+\-.\deEinfatyINFATY]*$")
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _check_row_lengths(
+    p: Path, delim: str | None, header_line: int, n_fields: int, block: int = 1 << 20
+) -> None:
+    """Every data row has as many fields as the header (numpy would ignore extra ones).
+
+    The file is scanned in binary blocks with numpy, so a row of 1e8 fields is found without
+    building it; comment text after ``#`` and blank lines are skipped as the reader does.
+    """
+    sep = None if delim is None else ord(delim)
+    lineno = 0
+    carry = b""
+    with p.open("rb") as fh:
+        for _ in range(header_line):
+            if len(fh.readline(MAX_LINE_BYTES + 1)) > MAX_LINE_BYTES:
+                return  # reported by the header reader
+        lineno = header_line
+        while True:
+            chunk = fh.read(block)
+            data = carry + chunk
+            if not chunk:
+                if not data:
+                    return
+                data += b"\n"
+            cut = data.rfind(b"\n") + 1
+            if cut == 0:
+                if len(data) > MAX_LINE_BYTES:
+                    raise InputError(
+                        f"line {lineno + 1} of '{p.name}' is longer than "
+                        f"{MAX_LINE_BYTES // 2**20} MB: make every row as long as the header"
+                    )
+                carry = data
+                continue
+            lines, carry = data[:cut], data[cut:]
+            arr = np.frombuffer(lines, dtype=np.uint8)
+            ends = np.flatnonzero(arr == 10)
+            starts = np.r_[0, ends[:-1] + 1]
+            if np.max(ends - starts) > MAX_LINE_BYTES:
+                k = int(np.argmax(ends - starts))
+                raise InputError(
+                    f"line {lineno + k + 1} of '{p.name}' is longer than "
+                    f"{MAX_LINE_BYTES // 2**20} MB: make every row as long as the header"
+                )
+            counted: NDArray[np.bool_] | None = None
+            hashes = arr == 35
+            if hashes.any():
+                # Drop what follows a '#' on its line.
+                seen = np.cumsum(hashes)
+                before = np.r_[0, seen][starts]
+                counted = (seen - np.repeat(before, ends - starts + 1)) == 0
+            if sep is None:
+                ws = arr <= 32  # blanks and control characters
+                marks = ~ws
+                marks[1:] &= ws[:-1]  # token starts
+            else:
+                marks = arr == sep
+            if counted is not None:
+                marks &= counted
+            # Marks per line from their positions (a reduceat would cast the block to int64).
+            before_end = np.searchsorted(np.flatnonzero(marks), ends)
+            fields = np.diff(before_end, prepend=0) + (sep is not None)
+            for k in np.flatnonzero(fields != n_fields):
+                text = arr[starts[k] : ends[k]]
+                if counted is not None:
+                    text = text[counted[starts[k] : ends[k]]]
+                if np.any(text > 32):  # not a blank or comment line
+                    raise InputError(
+                        f"line {lineno + k + 1} of '{p.name}' has {int(fields[k])} fields where "
+                        f"the header row has {n_fields}: make every row as long as the header"
+                    )
+            lineno += ends.size
 
 
 def _load_csv(
@@ -368,13 +469,16 @@ def _load_csv(
     NDArray[np.float64] | None,
     float | None,
 ]:
-    names, delim, header_line = _read_header(p)
-    if all(_NUMBER.match(n) and n for n in names):
+    encoding = _text_encoding(p)
+    names, delim, header_line = _read_header(p, encoding)
+    if all(n and _is_number(n) for n in names):
         raise InputError(
             f"'{p.name}' has no header row (its first line is numbers): add a header naming "
             "the columns, e.g. 't,u,y'"
         )
-    index = {n: i for i, n in enumerate(names)}
+    index: dict[str, list[int]] = {}
+    for i, n in enumerate(names):
+        index.setdefault(n, []).append(i)
 
     def col(spec: str, role: str) -> int:
         if spec not in index:
@@ -382,7 +486,13 @@ def _load_csv(
                 f"no column '{spec}' in '{p.name}' (columns: {', '.join(names)}): "
                 f"choose the {role} with --{role} NAME"
             )
-        return index[spec]
+        if len(index[spec]) > 1:
+            where = " and ".join(str(i + 1) for i in index[spec])
+            raise InputError(
+                f"'{p.name}' has {len(index[spec])} columns named '{spec}' (columns {where}): "
+                "rename them so that each name is one column"
+            )
+        return index[spec][0]
 
     in_cols = [col(s, "input") for s in in_specs]
     out_cols = [col(s, "output") for s in out_specs]
@@ -392,9 +502,18 @@ def _load_csv(
     else:
         for cand in _TIME_NAMES:
             if cand in index and cand not in in_specs + out_specs:
-                time_col = index[cand]
+                time_col = col(cand, "time")
                 break
     use = sorted(set(in_cols + out_cols + ([time_col] if time_col is not None else [])))
+    _check_row_lengths(p, delim, header_line, len(names))
+    size = p.stat().st_size
+    # The parsed columns and numpy's parser buffers: a measured peak of 64 MB for a 59 MB
+    # file of three columns, all used (docs/reliability.md).
+    check_memory(
+        1.2 * size * len(use) / len(names),
+        f"reading '{p.name}' ({format_bytes(size)})",
+        "split the record, or keep only the columns you need",
+    )
     try:
         with warnings.catch_warnings():
             # "input contained no data" is reported below as an error of its own.
@@ -407,8 +526,12 @@ def _load_csv(
                 dtype=float,
                 ndmin=2,
                 comments="#",
-                encoding="utf-8-sig",
+                encoding=encoding,
             )
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"'{p.name}' mixes text encodings ({exc.reason} at byte {exc.start}): save it as UTF-8"
+        ) from exc
     except ValueError as exc:
         raise InputError(_csv_value_error(str(exc), p.name, header_line, use, names)) from exc
     if table.shape[0] == 0:
@@ -454,34 +577,34 @@ def _load_arrays(
     NDArray[np.float64] | None,
     float | None,
 ]:
-    variables = _read_variables(p)
-    if not variables:
-        raise InputError(f"'{p.name}' holds no numeric arrays: give a file with the data")
-
-    def listing() -> str:
-        return ", ".join(f"{k} {'x'.join(map(str, v.shape))}" for k, v in variables.items())
+    variables = _Variables(p)
+    if not variables.usable():
+        kinds = ", ".join(f"{k} ({why})" for k, (_, why, _) in variables.info.items())
+        raise InputError(
+            f"'{p.name}' holds no numeric arrays"
+            + (f" (only {kinds})" if kinds else "")
+            + ": give a file with the data"
+        )
 
     def select(spec: str, role: str) -> tuple[NDArray[np.float64], list[str]]:
         name, _, cols = spec.partition(":")
-        if name not in variables:
-            hint = ""
-            big = [k for k, v in variables.items() if v.ndim == 2 and min(v.shape) > 1]
-            if big:
-                hint = f", e.g. --{role} {big[0]}:1"
+        hint = ""
+        big = [k for k in variables.usable() if len(variables.shape(k)) == 2]
+        big = [k for k in big if min(variables.shape(k)) > 1]
+        if big:
+            hint = f", e.g. --{role} {big[0]}:1"
+        if name in variables and len(variables.shape(name)) > 2:
             raise InputError(
-                f"no variable '{name}' in '{p.name}' (variables: {listing()}): choose the "
-                f"{role} with --{role} VARIABLE or VARIABLE:COLUMN (1-based){hint}"
+                f"variable '{name}' in '{p.name}' has shape {variables.shape(name)}: need a matrix"
             )
-        arr = variables[name]
-        if arr.ndim == 1:
+        arr = variables.get(name, role, hint)
+        if arr.ndim == 0:
+            arr = arr.reshape(1, 1)
+        elif arr.ndim == 1:
             arr = arr[:, None]
         elif arr.ndim == 2 and arr.shape[0] < arr.shape[1]:
             # Channels stored in rows: samples are always the long dimension.
             arr = arr.T
-        elif arr.ndim != 2:
-            raise InputError(
-                f"variable '{name}' in '{p.name}' has shape {arr.shape}: need a matrix"
-            )
         if not cols:
             idx = list(range(arr.shape[1]))
         else:
@@ -489,6 +612,8 @@ def _load_arrays(
         labels = [name] if arr.shape[1] == 1 and not cols else [f"{name}:{i + 1}" for i in idx]
         return arr[:, idx], labels
 
+    chosen = [s.partition(":")[0] for s in in_specs + out_specs]
+    variables.load([n for n in chosen if n in variables])
     u_parts, in_names = [], []
     for s in in_specs:
         a, lab = select(s, "input")
@@ -510,13 +635,11 @@ def _load_arrays(
     t = None
     file_dt = None
     if time is not None:
-        if time not in variables:
-            raise InputError(f"no variable '{time}' in '{p.name}' (variables: {listing()})")
-        t = variables[time].ravel()
+        t = variables.get(time, "time").ravel()
     else:
         for cand in ("dt", "Ts", "ts", "T"):
-            if cand in variables and variables[cand].size == 1:
-                file_dt = float(variables[cand].ravel()[0])
+            if cand in variables and variables.shape(cand) == ():
+                file_dt = float(variables.get(cand, "time").ravel()[0])
                 if not np.isfinite(file_dt) or file_dt <= 0:
                     raise InputError(
                         f"variable '{cand}' in '{p.name}' is {file_dt!r}: a sampling period "
@@ -525,8 +648,8 @@ def _load_arrays(
                 break
         else:
             for cand in _TIME_NAMES:
-                if cand in variables and variables[cand].size == u.shape[0]:
-                    t = variables[cand].ravel()
+                if cand in variables and int(np.prod(variables.shape(cand))) == u.shape[0]:
+                    t = variables.get(cand, "time").ravel()
                     break
     return u, y, tuple(in_names), tuple(out_names), t, file_dt
 
@@ -551,39 +674,202 @@ def _column_indices(cols: str, ncols: int, spec: str, name: str) -> list[int]:
     return out
 
 
-def _read_variables(p: Path) -> dict[str, NDArray[np.float64]]:
-    out: dict[str, NDArray[np.float64]] = {}
-    if p.suffix.lower() == ".npz":
-        try:
-            with np.load(p, allow_pickle=False) as z:
-                raw = {k: z[k] for k in z.files}
-        except Exception as exc:  # numpy and zipfile raise anything on corrupt bytes
-            raise InputError(
-                f"cannot read '{p.name}' as a NumPy .npz archive ({type(exc).__name__}: "
-                f"{exc}): check the file"
-            ) from exc
-    else:
-        from scipy import io as sio
+def _squeezed_shape(shape: tuple[int, ...]) -> tuple[int, ...]:
+    """The shape the loader gives: a scalar for one value, a vector for a row or column."""
+    size = int(np.prod(shape)) if shape else 1
+    if size == 1:
+        return ()
+    if len(shape) == 2 and 1 in shape:
+        return (size,)
+    return tuple(shape)
 
+
+_NPY_KINDS = {
+    "c": "complex",
+    "U": "text (strings)",
+    "S": "text (bytes)",
+    "O": "Python objects (pickled, not read for safety)",
+    "V": "a structured (record) array",
+    "M": "dates",
+    "m": "time differences",
+}
+
+_MAT_KINDS = {
+    "char": "text (a char array)",
+    "struct": "a struct",
+    "cell": "a cell array",
+    "sparse": "a sparse matrix (convert it with full() in MATLAB)",
+    "object": "a MATLAB object",
+    "function_handle": "a function handle",
+    "opaque": "a MATLAB object",
+}
+
+
+class _Variables:
+    """The variables of a .npz or .mat file: listed from their headers, loaded on demand.
+
+    Listing first lets the loader name a variable that exists but cannot be used (complex,
+    text, struct, cell, sparse, empty) instead of calling it missing, check a declared size
+    against the file and against the memory before allocating it, and read only the chosen
+    variables of a large file.
+    """
+
+    def __init__(self, p: Path) -> None:
+        self.p = p
+        self.npz = p.suffix.lower() == ".npz"
+        # name -> (declared shape, why it cannot be used or None, bytes as float64)
+        self.info: dict[str, tuple[tuple[int, ...], str | None, int]] = {}
+        self._cache: dict[str, NDArray[np.float64]] = {}
         try:
-            raw = sio.loadmat(p)
+            self._list_npz() if self.npz else self._list_mat()
+        except InputError:
+            raise
         except NotImplementedError as exc:
             raise InputError(
                 f"'{p.name}' is a MATLAB v7.3 (HDF5) file, which this tool does not read: "
                 "re-save it in MATLAB with save(..., '-v7') or export the data to .npz or .csv"
             ) from exc
-        except Exception as exc:  # scipy's parser raises anything on corrupt files
-            raise InputError(
-                f"cannot read '{p.name}' as a MATLAB .mat file ({type(exc).__name__}: {exc}): "
-                "check the file, or re-save it from MATLAB with save(..., '-v7')"
-            ) from exc
-    for k, v in raw.items():
-        if k.startswith("__"):
-            continue
-        arr = np.asarray(v)
-        if arr.dtype.kind in "biuf" and arr.size > 0:
-            out[k] = np.asarray(arr, dtype=float).squeeze() if arr.size == 1 else _squeeze2(arr)
-    return out
+        except Exception as exc:  # the parsers raise anything on corrupt bytes
+            raise self._corrupt(exc) from exc
+
+    def _corrupt(self, exc: BaseException) -> InputError:
+        detail = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+        if self.npz:
+            return InputError(
+                f"cannot read '{self.p.name}' as a NumPy .npz archive ({detail}): check the file"
+            )
+        return InputError(
+            f"cannot read '{self.p.name}' as a MATLAB .mat file ({detail}): check the file, "
+            "or re-save it from MATLAB with save(..., '-v7')"
+        )
+
+    def _list_npz(self) -> None:
+        import zipfile
+
+        from numpy.lib import format as npy
+
+        with zipfile.ZipFile(self.p) as zf:
+            for item in zf.infolist():
+                name = item.filename.removesuffix(".npy")
+                if not item.filename.endswith(".npy"):
+                    self.info[name] = ((), "not a NumPy array", 0)
+                    continue
+                with zf.open(item) as fh:
+                    version = npy.read_magic(fh)
+                    reader = (
+                        npy.read_array_header_1_0
+                        if version == (1, 0)
+                        else (npy.read_array_header_2_0)
+                    )
+                    shape, _, dtype = reader(fh)
+                    header = fh.tell()
+                size = int(np.prod(shape)) if shape else 1
+                declared = size * dtype.itemsize
+                if declared > item.file_size - header:
+                    raise InputError(
+                        f"variable '{name}' in '{self.p.name}' declares shape {shape} "
+                        f"({format_bytes(declared)}) but holds {format_bytes(item.file_size)}: "
+                        "the file is damaged; save it again"
+                    )
+                problem = _NPY_KINDS.get(dtype.kind)
+                if problem is None and size == 0:
+                    problem = "empty"
+                self.info[name] = (tuple(shape), problem, size * 8)
+
+    def _list_mat(self) -> None:
+        from scipy import io as sio
+
+        for name, shape, cls in sio.whosmat(self.p):
+            if name.startswith("__"):
+                continue
+            size = int(np.prod(shape)) if shape else 1
+            problem = _MAT_KINDS.get(cls)
+            if problem is None and size == 0:
+                problem = "empty"
+            self.info[name] = (tuple(shape), problem, size * 8)
+
+    # ------------------------------------------------------------------ queries
+    def usable(self) -> list[str]:
+        return [k for k, (_, why, _) in self.info.items() if why is None]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.info and self.info[name][1] is None
+
+    def shape(self, name: str) -> tuple[int, ...]:
+        return _squeezed_shape(self.info[name][0])
+
+    def listing(self) -> str:
+        return ", ".join(
+            f"{k} {'x'.join(map(str, self.info[k][0])) or 'scalar'}" for k in self.usable()
+        )
+
+    def missing(self, name: str, role: str, hint: str) -> InputError:
+        if name in self.info:
+            shape, why, _ = self.info[name]
+            dims = "x".join(map(str, shape)) or "scalar"
+            return InputError(
+                f"variable '{name}' in '{self.p.name}' ({dims}) is {why}: the {role} must be "
+                "a real numeric vector or matrix; convert it, or choose another variable"
+            )
+        return InputError(
+            f"no variable '{name}' in '{self.p.name}' (variables: {self.listing()}): choose the "
+            f"{role} with --{role} VARIABLE or VARIABLE:COLUMN (1-based){hint}"
+        )
+
+    def load(self, names: list[str]) -> None:
+        """Read ``names`` (numeric, real) as float arrays, after a memory check."""
+        todo = [n for n in dict.fromkeys(names) if n not in self._cache]
+        if not todo:
+            return
+        need = 2 * sum(self.info[n][2] for n in todo)  # the values, and a float copy
+        check_memory(
+            need,
+            f"reading {', '.join(todo)} from '{self.p.name}'",
+            "choose fewer channels, or split the record",
+        )
+        try:
+            raw = self._read_npz(todo) if self.npz else self._read_mat(todo)
+        except InputError:
+            raise
+        except Exception as exc:  # the parsers raise anything on corrupt bytes
+            raise self._corrupt(exc) from exc
+        for name in todo:
+            arr = np.asarray(raw[name])
+            if arr.dtype.kind == "c":
+                shape, _, nbytes = self.info[name]
+                self.info[name] = (shape, "complex", nbytes)
+                continue
+            if arr.dtype.kind not in "biuf":
+                shape, _, nbytes = self.info[name]
+                self.info[name] = (shape, f"of type {arr.dtype}", nbytes)
+                continue
+            self._cache[name] = (
+                np.asarray(arr, dtype=float).squeeze() if arr.size == 1 else _squeeze2(arr)
+            )
+
+    def _read_npz(self, names: list[str]) -> dict[str, np.ndarray]:
+        import zipfile
+
+        from numpy.lib import format as npy
+
+        out = {}
+        with zipfile.ZipFile(self.p) as zf:
+            for name in names:
+                with zf.open(name + ".npy") as fh:
+                    out[name] = npy.read_array(fh, allow_pickle=False)
+        return out
+
+    def _read_mat(self, names: list[str]) -> dict[str, np.ndarray]:
+        from scipy import io as sio
+
+        return sio.loadmat(self.p, variable_names=names)
+
+    def get(self, name: str, role: str, hint: str = "") -> NDArray[np.float64]:
+        if name in self:
+            self.load([name])
+        if name not in self or name not in self._cache:
+            raise self.missing(name, role, hint)
+        return self._cache[name]
 
 
 def _squeeze2(arr: np.ndarray) -> NDArray[np.float64]:

@@ -6,7 +6,9 @@ Shared by the analysis (:mod:`intervalsysid.interval`) and the run record
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import fields, is_dataclass
 from typing import Any
@@ -14,7 +16,47 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["complex_list", "complex_pair", "float_list", "float_or_none", "jsonable"]
+from .errors import InputError
+from .files import check_input_file
+
+__all__ = [
+    "MAX_JSON_BYTES",
+    "complex_list",
+    "complex_pair",
+    "float_list",
+    "float_or_none",
+    "jsonable",
+    "read_json_file",
+]
+
+MAX_JSON_BYTES = 512 * 2**20
+"""Largest JSON file read (a family, a controller, a ``result.json``)."""
+
+
+def read_json_file(path: str | os.PathLike[str], what: str) -> Any:
+    """The parsed content of a JSON file; every problem is a one-line InputError.
+
+    Examples
+    --------
+    >>> read_json_file("/nonexistent/family.json", "family file")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    intervalsysid.errors.InputError: family file '/nonexistent/family.json' does not exist: ...
+    """
+    p = check_input_file(path, what, MAX_JSON_BYTES)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {what} '{p}' ({exc}): check the file") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            f"cannot read '{p.name}' as JSON (line {exc.lineno}, column {exc.colno}: "
+            f"{exc.msg}): fix the syntax, or give a family file or a result.json"
+        ) from None
+    except RecursionError:
+        raise InputError(f"{what} '{p}' is nested too deeply to be a valid file: fix it") from None
 
 
 def float_or_none(x: Any) -> float | None:

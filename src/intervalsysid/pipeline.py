@@ -28,11 +28,23 @@ from .families.structures import (
     structure2_family,
     structure3_modes,
 )
-from .identify.bootstrap import BootstrapDraws, bootstrap_nominal
+from .identify.bootstrap import (
+    MAX_DRAWS,
+    MAX_IDENTIFICATIONS,
+    MIN_DRAWS,
+    BootstrapDraws,
+    bootstrap_nominal,
+)
 from .identify.nominal import NominalModel, fit_percent, identify_nominal
 from .interval import AffineFamily, FamilyAnalysis, analyze_family
 from .realize.lsfit import WEIGHTINGS, realisation_problem, realise
 from .realize.points import PointRealisations, realise_chosen_points
+from .resources import (
+    BASE_BYTES,
+    IDENTIFY_BYTES_PER_SAMPLE,
+    RUN_BYTES_PER_SAMPLE,
+    check_memory,
+)
 from .selection import Selection, choose_frequencies, default_level
 from .spectrum import DEFAULT_INPUT_FLOOR, ErrorSpectrum, error_spectrum
 
@@ -40,12 +52,16 @@ __all__ = [
     "DEFAULT_BOOTSTRAP",
     "DEFAULT_CALIBRATION",
     "DEFAULT_WEIGHTING",
+    "MAX_FAMILIES",
+    "MAX_GRID_POINTS",
     "IdentifyResult",
     "IdentifySettings",
     "QuantifyResult",
     "StageTimer",
     "UncertaintySettings",
     "analyze_families",
+    "check_analysis_memory",
+    "check_run_memory",
     "combined_envelope_check",
     "identify",
     "load_families",
@@ -63,6 +79,15 @@ DEFAULT_BOOTSTRAP = 100
 
 DEFAULT_CALIBRATION = "double"
 """Default rule for the calibrated family's width, chosen by the coverage study."""
+
+MAX_FAMILIES = 64
+"""Most families one ``analyze`` takes from a file (each is analysed and drawn)."""
+
+MAX_GRID_POINTS = 1_000_000
+"""Most frequencies of a ``--freq-hz`` grid (about 1 GB and 20 s per family at the limit)."""
+
+ANALYSIS_BYTES_PER_FREQUENCY = 1000
+"""Peak memory of an analysis per frequency of its grid (1.1 GB measured at 1e6)."""
 
 DEFAULT_WEIGHTING = "sk"
 """Default weighting of ``R``, chosen by the coverage study (``docs/coverage.md``)."""
@@ -162,6 +187,58 @@ class UncertaintySettings:
     calibration_draws: int = 40
     jobs: int | None = None
 
+    def __post_init__(self) -> None:
+        counts = (
+            ("--bootstrap", self.bootstrap, 0, MAX_DRAWS),
+            ("--bootstrap-seed", self.bootstrap_seed, 0, None),
+            ("--inner-bootstrap", self.inner_bootstrap, 0, MAX_DRAWS),
+            ("--calibration-draws", self.calibration_draws, 0, MAX_DRAWS),
+            ("--block-length", self.block_length, 1, None),
+            ("--segment-length", self.segment_length, 2, None),
+            ("--weight-order", self.weight_order, 0, 20),
+            ("auto_gap", self.auto_gap, 0, None),
+            ("jobs", self.jobs, 1, 1024),
+        )
+        for flag, value, lo, hi in counts:
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise InputError(f"{flag} {value!r} must be an integer")
+            if value < lo:
+                extra = " (0 leaves it out)" if flag == "--bootstrap" else ""
+                raise InputError(f"{flag} {value} must be >= {lo}{extra}")
+            if hi is not None and value > hi:
+                raise InputError(f"{flag} {value} is above the limit of {hi}: give at most {hi}")
+        if 0 < self.bootstrap < MIN_DRAWS:
+            raise InputError(
+                f"{self.bootstrap} bootstrap redraws are too few to estimate a spread: use at "
+                f"least {MIN_DRAWS} (--bootstrap B)"
+            )
+        if self.bootstrap and self.calibration == "double":
+            if self.inner_bootstrap < 2:
+                raise InputError(
+                    f"--inner-bootstrap {self.inner_bootstrap} must be at least 2: the double "
+                    "bootstrap redraws each calibration draw several times (default 20)"
+                )
+            total = self.bootstrap + min(self.calibration_draws, self.bootstrap) * (
+                self.inner_bootstrap
+            )
+            if total > MAX_IDENTIFICATIONS:
+                raise InputError(
+                    f"the bootstrap would identify {total} records, above the limit of "
+                    f"{MAX_IDENTIFICATIONS}: lower --bootstrap, --calibration-draws or "
+                    "--inner-bootstrap"
+                )
+        for flag, x in (
+            ("--input-floor", self.input_floor),
+            ("--bound-coverage", self.bound_coverage),
+            ("auto_halfwidths", self.auto_halfwidths),
+        ):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not (0 <= x < np.inf):
+                raise InputError(f"{flag} {x!r} must be a finite number >= 0")
+        if not 0 < self.bound_coverage <= 1:
+            raise InputError(f"--bound-coverage {self.bound_coverage!r} must be in (0, 1]")
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "ranges": None if self.ranges is None else [list(r) for r in self.ranges],
@@ -234,6 +311,7 @@ def identify(
     (6, True)
     """
     timer = timer or StageTimer()
+    check_run_memory(data.samples, IDENTIFY_BYTES_PER_SAMPLE)
     with timer.stage("nominal model (OKID/ERA)"):
         nominal = identify_nominal(
             data,
@@ -251,6 +329,39 @@ def identify(
         nominal=nominal,
         fit_percent=fit,
         warnings=nominal_warnings(nominal),
+    )
+
+
+def check_run_memory(samples: int, per_sample: int = RUN_BYTES_PER_SAMPLE) -> None:
+    """Refuse a record whose run would need more memory than this machine has free.
+
+    Examples
+    --------
+    >>> check_run_memory(2000)  # the Mini-Mast benchmark fits anywhere
+    """
+    check_memory(
+        BASE_BYTES + per_sample * samples,
+        f"a run on {samples} samples",
+        "shorten the record (e.g. decimate it, or analyse a segment), or use a machine with "
+        "more memory",
+    )
+
+
+def check_analysis_memory(
+    families: dict[str, AffineFamily], grids: dict[str, np.ndarray | None]
+) -> None:
+    """Refuse analyses whose envelopes would not fit in the memory available."""
+    from .interval import default_frequency_grid
+
+    points = sum(
+        (default_frequency_grid(fam).size if grids.get(name) is None else grids[name].size)
+        for name, fam in families.items()
+    )
+    check_memory(
+        BASE_BYTES + ANALYSIS_BYTES_PER_FREQUENCY * points,
+        f"analysing {len(families)} famil{'y' if len(families) == 1 else 'ies'} on {points} "
+        "frequencies in all",
+        "give fewer frequencies (--freq-hz LO:HI:N) or one family (--family)",
     )
 
 
@@ -446,18 +557,12 @@ def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily]
     InputError
         Missing or unreadable file, malformed family, unknown ``name``.
     """
-    import json
     from pathlib import Path
 
+    from .jsonutil import read_json_file
+
     p = Path(path)
-    if not p.exists():
-        raise InputError(f"family file '{p}' does not exist: check the path")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(
-            f"cannot read '{p.name}' as JSON ({exc}): give a family file or a result.json"
-        ) from exc
+    data = read_json_file(p, "family file")
 
     def monic(family: AffineFamily, name: str) -> AffineFamily:
         # The family format is monic: the leading denominator coefficient is 1 everywhere.
@@ -484,6 +589,11 @@ def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily]
             fams = {name: fams[name]}
         if not fams:
             raise InputError(f"'{p.name}' holds no families: run 'intervalsysid run' first")
+        if len(fams) > MAX_FAMILIES:
+            raise InputError(
+                f"'{p.name}' holds {len(fams)} families, above the limit of {MAX_FAMILIES} per "
+                "analysis: choose one with --family, or split the file"
+            )
         return {k: monic(AffineFamily.from_dict(v), k) for k, v in fams.items()}
     if name is not None:
         raise InputError(f"'{p.name}' is a single family: drop --family")
@@ -519,6 +629,12 @@ def parse_frequency_grid(text: str | None, log: bool, family: AffineFamily) -> n
     if not (np.isfinite(lo) and np.isfinite(hi)) or lo < 0 or hi <= lo or n < 2:
         raise InputError(
             f"--freq-hz {text}: need 0 <= LO < HI and N >= 2 (N frequencies from LO to HI Hz)"
+        )
+    if n > MAX_GRID_POINTS:
+        raise InputError(
+            f"--freq-hz {text}: {n} frequencies are above the limit of {MAX_GRID_POINTS} "
+            "(each takes about 1 kB and 20 us to analyse, per family): give N <= "
+            f"{MAX_GRID_POINTS}, or analyse a narrower band"
         )
     if log and lo <= 0:
         raise InputError(f"--freq-hz {text} with --log: LO must be above 0")
@@ -573,6 +689,7 @@ def quantify(
     """
     unc = unc or UncertaintySettings()
     timer = timer or StageTimer()
+    check_run_memory(data.samples)
     if unc.weighting not in WEIGHTINGS:
         raise InputError(f"unknown weighting '{unc.weighting}': use one of {', '.join(WEIGHTINGS)}")
     if data.inputs != 1 or data.outputs != 1:

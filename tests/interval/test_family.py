@@ -154,7 +154,7 @@ def test_load_errors(tmp_path):
         load_family(tmp_path)
     bad = tmp_path / "bad.json"
     bad.write_text('{"domain": "z",\n "dt": }')
-    with pytest.raises(InputError, match=r"not valid JSON \(line 2"):
+    with pytest.raises(InputError, match=r"as JSON \(line 2, column 8"):
         load_family(bad)
     bad.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(InputError, match="cannot read"):
@@ -331,3 +331,22 @@ def test_minimast_standin_is_a_valid_family_document():
     text = json.dumps(fam.to_dict(), allow_nan=False)
     again = AffineFamily.from_dict(json.loads(text))
     assert again.n_params == (6, 6) and math.isclose(again.dt or 0.0, 0.02)
+
+
+def test_numbers_beyond_double_precision_are_refused():
+    base = {"domain": "z", "dt": 0.1, "denominator": [1.0, -0.5]}
+    with pytest.raises(InputError, match="subnormal"):
+        AffineFamily.from_dict({**base, "numerator": [2.2e-313]})
+    with pytest.raises(InputError, match="beyond 1e\\+100"):
+        AffineFamily.from_dict({**base, "numerator": [1e101]})
+    assert AffineFamily.from_dict({**base, "numerator": [1e-300, 0.0]}).numerator.degree == 1
+
+
+def test_a_family_file_that_is_a_device_or_fifo_is_refused(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "f.json")
+    with pytest.raises(InputError, match="is a FIFO"):
+        load_family(tmp_path / "f.json")
+    with pytest.raises(InputError, match="is a character device"):
+        load_controller("/dev/zero")

@@ -37,10 +37,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..data import IOData
+from ..errors import InputError
+from ..resources import RUN_BYTES_PER_SAMPLE
 from ..simulate import simulate
 
 __all__ = [
     "CONTINUOUS_EIGENVALUES",
+    "MAX_SAMPLES",
     "MEASUREMENT_NOISE_STD",
     "PROCESS_NOISE_STD",
     "SAMPLES",
@@ -48,6 +51,7 @@ __all__ = [
     "ActualSystem",
     "MiniMastData",
     "actual_system",
+    "check_request",
     "coverage_study",
     "generate",
     "paper_tables",
@@ -57,6 +61,9 @@ SAMPLING_PERIOD = 0.02
 """Sampling period ``T`` of the paper's example, in seconds (50 Hz)."""
 
 SAMPLES = 2000
+
+MAX_SAMPLES = 10_000_000
+"""Longest benchmark record (``demo --samples``): a run on it takes about 9 GB."""
 """Number of samples the paper identifies from."""
 
 CONTINUOUS_EIGENVALUES = np.array([-0.09059 + 5.0318j, -0.3868 + 38.682j, -0.3291 + 27.420j])
@@ -213,6 +220,25 @@ class MiniMastData:
         return self.data.y
 
 
+def check_request(seed: int, samples: int) -> None:
+    """Refuse a seed or a length :func:`generate` cannot honour, before any work.
+
+    Examples
+    --------
+    >>> check_request(-1, 2000)
+    Traceback (most recent call last):
+    ...
+    intervalsysid.errors.InputError: seed -1 must be an integer >= 0: pass --seed 0 or above
+    """
+    if samples > MAX_SAMPLES:
+        raise InputError(
+            f"--samples {samples} is above the limit of {MAX_SAMPLES} samples of the benchmark "
+            f"(a run takes about {RUN_BYTES_PER_SAMPLE} bytes per sample): give fewer samples"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed {seed!r} must be an integer >= 0: pass --seed 0 or above")
+
+
 def generate(
     seed: int = 0,
     samples: int = SAMPLES,
@@ -247,6 +273,7 @@ def generate(
     """
     if samples < 2:
         raise ValueError("samples must be at least 2")
+    check_request(seed, samples)
     system = actual_system()
     rng = np.random.default_rng(seed)
     n = system.A.shape[0]

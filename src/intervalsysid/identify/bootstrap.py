@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
-import signal
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -30,13 +29,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._workers import init_worker
 from ..data import IOData
 from ..errors import InputError
 from ..simulate import free_response, simulate
 from .nominal import NominalModel, identify_nominal
 
 __all__ = [
+    "MAX_DRAWS",
     "MAX_FAILED_SHARE",
+    "MAX_IDENTIFICATIONS",
     "MIN_DRAWS",
     "RESAMPLINGS",
     "BootstrapDraws",
@@ -47,6 +49,13 @@ __all__ = [
 RESAMPLINGS = ("phase", "block", "gaussian")
 
 MIN_DRAWS = 20
+
+MAX_DRAWS = 100_000
+"""Most redraws of one bootstrap level."""
+
+MAX_IDENTIFICATIONS = 1_000_000
+"""Most identifications of a whole (double) bootstrap; at 1.5 ms each on Mini-Mast and
+0.1 s each on a million samples, the limit is about 25 minutes and 28 hours."""
 """Fewer redraws cannot estimate a spread, let alone a 95 % bound: refused."""
 
 MAX_FAILED_SHARE = 0.1
@@ -231,15 +240,6 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     return forced + free @ x0
 
 
-def _init_worker() -> None:
-    # Ctrl-C reaches the whole process group: only the main process handles it.  One BLAS
-    # thread per worker: the workers already fill the cores, more threads only contend.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from threadpoolctl import threadpool_limits
-
-    _STATE["limits"] = threadpool_limits(1)
-
-
 def bootstrap_nominal(
     data: IOData,
     nominal: NominalModel,
@@ -317,7 +317,10 @@ def bootstrap_nominal(
     try:
         if n_jobs > 1 and "fork" in mp.get_all_start_methods():
             pool = ProcessPoolExecutor(
-                n_jobs, mp_context=mp.get_context("fork"), initializer=_init_worker
+                n_jobs,
+                mp_context=mp.get_context("fork"),
+                initializer=init_worker,
+                initargs=(os.getpid(),),
             )
             try:
                 chunk = 1 if inner else max(1, B // (4 * n_jobs))

@@ -20,7 +20,24 @@ from ..transfer import params_from_tf, ss_to_tf
 from .era import Mode, default_hankel_shape, era, modal_table
 from .okid import OKIDResult, default_observer_order, okid
 
-__all__ = ["NominalModel", "fit_percent", "identify_nominal"]
+__all__ = [
+    "MAX_HANKEL_SIZE",
+    "MAX_OKID_UNKNOWNS",
+    "MAX_ORDER",
+    "NominalModel",
+    "fit_percent",
+    "identify_nominal",
+]
+
+MAX_ORDER = 100
+"""Highest model order: the families' analysis is limited to this degree as well."""
+
+MAX_OKID_UNKNOWNS = 4000
+"""Most unknowns of one OKID least squares (``p (r + q) + r``): a million samples then cost
+about 4e12 operations."""
+
+MAX_HANKEL_SIZE = 5000
+"""Most rows or columns of the ERA Hankel matrix (its SVD then takes about a minute)."""
 
 # |D| below this many standard errors is indistinguishable from zero (about 0.3 % of
 # draws of a truly zero D pass it by chance).
@@ -179,6 +196,12 @@ def identify_nominal(
     True
     """
     m = _positive_int(order, "order", "--order M")
+    if m > MAX_ORDER:
+        raise InputError(
+            f"order {m} is above the limit of {MAX_ORDER} (the analysis of a family of that "
+            "degree takes minutes, and double precision gives up on its roots beyond it): "
+            f"lower --order to at most {MAX_ORDER}"
+        )
     q, r = data.outputs, data.inputs
     if num_degree is not None:
         M = _positive_int(num_degree, "numerator degree", "--num-degree", allow_zero=True)
@@ -200,11 +223,31 @@ def identify_nominal(
             f"{p * q} states at most): raise --observer-order to at least {p_min}"
         )
     n_unknowns = p * (r + q) + r
+    if n_unknowns > MAX_OKID_UNKNOWNS:
+        raise InputError(
+            f"observer order {p} gives OKID {n_unknowns} unknowns per output ({r + q} "
+            f"channels), above the limit of {MAX_OKID_UNKNOWNS}: lower --observer-order"
+        )
     if data.samples - p < 2 * n_unknowns:
         raise InputError(
             f"{data.samples} samples are too few for order {m} with observer order {p}: "
             f"OKID needs at least {2 * n_unknowns + p}; supply a longer record, or lower "
             "--observer-order (and --order)"
+        )
+
+    rows, cols = default_hankel_shape(m, q, r, p)
+    rows = (
+        rows if hankel_rows is None else _positive_int(hankel_rows, "Hankel rows", "--hankel-rows")
+    )
+    cols = (
+        cols
+        if hankel_cols is None
+        else _positive_int(hankel_cols, "Hankel columns", "--hankel-cols")
+    )
+    if max(rows * q, cols * r) > MAX_HANKEL_SIZE:
+        raise InputError(
+            f"a Hankel matrix of {rows} x {cols} blocks is {rows * q} x {cols * r}, above the "
+            f"limit of {MAX_HANKEL_SIZE} rows or columns: lower --hankel-rows/--hankel-cols"
         )
 
     estimate_d = M != m - 1
@@ -223,15 +266,6 @@ def identify_nominal(
         if np.all(negligible | insignificant):
             fit = okid(data.u, data.y, p, feedthrough=False, solver=solver)
             estimate_d = False
-    rows, cols = default_hankel_shape(m, q, r, p)
-    rows = (
-        rows if hankel_rows is None else _positive_int(hankel_rows, "Hankel rows", "--hankel-rows")
-    )
-    cols = (
-        cols
-        if hankel_cols is None
-        else _positive_int(hankel_cols, "Hankel columns", "--hankel-cols")
-    )
     Y = fit.markov(rows + cols + 1)
     realised = era(Y, m, rows, cols)
     num, den = ss_to_tf(

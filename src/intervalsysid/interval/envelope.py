@@ -128,8 +128,11 @@ def _check_grid(frequency_hz: ArrayLike, family: AffineFamily) -> NDArray[np.flo
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if f.ndim != 1 or f.size == 0:
         raise InputError("the frequency grid must be a non-empty 1-D list of frequencies in Hz")
-    if not np.all(np.isfinite(f)) or np.any(f < 0):
-        raise InputError("frequencies must be finite and >= 0 Hz: fix the frequency grid")
+    if not np.all(np.isfinite(f)) or np.any(f < 0) or np.any(f > MAX_FREQUENCY_HZ):
+        raise InputError(
+            f"frequencies must be finite, >= 0 and at most {MAX_FREQUENCY_HZ:g} Hz: fix the "
+            "frequency grid"
+        )
     if family.domain == "z":
         assert family.dt is not None
         nyquist = 0.5 / family.dt
@@ -226,10 +229,14 @@ def _value_set_parts(
     )
     # In chunks of frequencies: the value sets of a long DFT grid (500 001 points for a
     # million samples) would otherwise hold gigabytes of vertices at once.
+    # The vertices of a chunk number (coordinates x frequencies): many coordinates, fewer
+    # frequencies per chunk, so that memory stays bounded whatever the family.
+    n_coords = max(fam.numerator.n_params, fam.denominator.n_params, 1)
+    chunk = int(np.clip(_CHUNK_VERTICES // n_coords, 64, _CHUNK))
     parts: dict[str, list[NDArray[Any]]] = {k: [] for k in keys}
-    for start in range(0, x.size, _CHUNK):
-        vn = value_set(fam.numerator, x[start : start + _CHUNK])
-        vd = value_set(fam.denominator, x[start : start + _CHUNK])
+    for start in range(0, x.size, chunk):
+        vn = value_set(fam.numerator, x[start : start + chunk])
+        vd = value_set(fam.denominator, x[start : start + chunk])
         for key in keys:
             which, attr = _FIELDS[key]
             parts[key].append(getattr(vn if which == "n" else vd, attr))
@@ -237,7 +244,13 @@ def _value_set_parts(
 
 
 _CHUNK = 16384
-"""Frequencies per value-set evaluation in :func:`frequency_envelope`."""
+"""Most frequencies per value-set evaluation in :func:`frequency_envelope`."""
+
+_CHUNK_VERTICES = 1 << 19
+"""Coordinates x frequencies per chunk: about 150 MB of value-set work arrays."""
+
+MAX_FREQUENCY_HZ = 1e99
+"""Highest frequency of a grid: ``2 pi f`` and its powers stay far from overflow."""
 
 # What the envelope takes from each chunk's value sets: key -> (numerator/denominator, field).
 _FIELDS = {
@@ -481,13 +494,19 @@ def plot_envelope(
             )
     if envelope.unbounded.any():
         ax.plot([], [], color="C3", alpha=0.5, label="unbounded (pole on boundary)")
+    shown = np.concatenate([up[pos], lo[pos]])
+    shown = shown[np.isfinite(shown) & (shown > 0)]
+    if shown.size and shown.max() <= shown.min() * (1 + 1e-6):
+        # A flat envelope (a constant family): a decade around it, not a singular view.
+        ax.set_ylim(shown.min() / 3.0, shown.max() * 3.0)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_ylabel("magnitude")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     if title:
-        ax.set_title(title)
+        # A title may be a name from a file: shown as written, never parsed as mathtext.
+        ax.set_title(title, parse_math=False)
     if phase:
         axp = axes[1]
         axp.fill_between(

@@ -15,7 +15,6 @@ Everything a user can get wrong in a hand-written family raises
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -27,8 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
 from intervalsysid.interval._poly import polyval
+from intervalsysid.jsonutil import read_json_file
 
 __all__ = [
+    "MAX_BASIS",
+    "MAX_DEGREE",
     "AffineFamily",
     "AffinePolynomial",
     "Controller",
@@ -48,6 +50,18 @@ MAX_VERTICES = 4096
 MAX_MAGNITUDE = 1e100
 """Largest coefficient or bound accepted: its square and products stay far from overflow."""
 
+MIN_MAGNITUDE = float(np.finfo(float).tiny)
+"""Smallest non-zero coefficient or bound accepted: the smallest normal double (2.2e-308);
+subnormal numbers lose their precision and overflow the quotients of the analysis."""
+
+MAX_DEGREE = 100
+"""Highest polynomial degree a family or controller file may have.  The analysis of a
+degree-100 family with 100 coordinates takes about a minute (its root clusters dominate,
+``docs/reliability.md``); beyond that, double precision gives up on the roots anyway."""
+
+MAX_BASIS = 5000
+"""Most basis polynomials (coordinates) a polynomial of a family file may have."""
+
 
 def _readonly(array: NDArray[Any]) -> NDArray[Any]:
     out = np.array(array, dtype=float, copy=True)
@@ -55,7 +69,7 @@ def _readonly(array: NDArray[Any]) -> NDArray[Any]:
     return out
 
 
-def _number(value: Any, where: str) -> float:
+def _number(value: Any, where: str, floor: float = 0.0) -> float:
     # bool is an int subclass in Python: a JSON ``true`` is not a coefficient.
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"{where} must be a number, got {type(value).__name__}: fix the value")
@@ -65,6 +79,16 @@ def _number(value: Any, where: str) -> float:
         raise InputError(f"{where} is too large for a float: rescale the family") from None
     if not math.isfinite(number):
         raise InputError(f"{where} is {number}: every coefficient and bound must be finite")
+    if number != 0.0 and abs(number) < floor:
+        raise InputError(
+            f"{where} is {number:.3g}, below {floor:.0e} but not zero: rescale it (numerator "
+            "and denominator together), or write 0"
+        )
+    if number != 0.0 and abs(number) < MIN_MAGNITUDE:
+        raise InputError(
+            f"{where} is {number:.3g}, a subnormal number (below {MIN_MAGNITUDE:.2g}, the "
+            "smallest normal double): rescale the family (e.g. other units), or write 0"
+        )
     if abs(number) > MAX_MAGNITUDE:
         # Value sets square moduli: beyond this they overflow double precision.
         raise InputError(
@@ -74,7 +98,9 @@ def _number(value: Any, where: str) -> float:
     return number
 
 
-def _number_list(value: Any, where: str, *, allow_empty: bool = True) -> NDArray[np.float64]:
+def _number_list(
+    value: Any, where: str, *, allow_empty: bool = True, floor: float = 0.0
+) -> NDArray[np.float64]:
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if not isinstance(value, (list, tuple)):
@@ -84,7 +110,12 @@ def _number_list(value: Any, where: str, *, allow_empty: bool = True) -> NDArray
         )
     if not allow_empty and len(value) == 0:
         raise InputError(f"{where} is empty: give at least one coefficient")
-    return np.array([_number(v, f"{where}[{i}]") for i, v in enumerate(value)], dtype=float)
+    if len(value) > MAX_DEGREE + 1:
+        raise InputError(
+            f"{where} has {len(value)} coefficients, above the limit of {MAX_DEGREE + 1} "
+            f"(degree {MAX_DEGREE}): lower the order of the model"
+        )
+    return np.array([_number(v, f"{where}[{i}]", floor) for i, v in enumerate(value)], dtype=float)
 
 
 @dataclass(frozen=True, eq=False)
@@ -310,6 +341,12 @@ class AffinePolynomial:
         if not isinstance(raw_basis, (list, tuple)):
             raise InputError(
                 f"{where}.basis must be a list of coefficient lists, got {type(raw_basis).__name__}"
+            )
+        if len(raw_basis) > MAX_BASIS:
+            raise InputError(
+                f"{where}.basis has {len(raw_basis)} polynomials, above the limit of {MAX_BASIS} "
+                "coordinates per polynomial: use a smaller basis (e.g. structure 2's principal "
+                "directions)"
             )
         rows = []
         for i, row in enumerate(raw_basis):
@@ -559,6 +596,11 @@ class AffineFamily:
                 raise InputError(f"family has no {key!r}: give {{nominal, basis, lower, upper}}")
         num = AffinePolynomial.from_dict(data["numerator"], "family.numerator")
         den = AffinePolynomial.from_dict(data["denominator"], "family.denominator")
+        for key in ("name", "description"):
+            if data.get(key) is not None and not isinstance(data[key], str):
+                raise InputError(
+                    f"family.{key} must be a string, got {type(data[key]).__name__}: fix it"
+                )
         return cls(domain, dt, num, den, data.get("name"), data.get("description"))
 
     def to_dict(self) -> dict[str, Any]:
@@ -594,15 +636,19 @@ class Controller:
 
     def __post_init__(self) -> None:
         _check_domain(self.domain, self.dt, "controller")
+        # A controller is a ratio: within 1e-100 .. 1e100 its gain cannot overflow the loop.
+        floor = 1 / MAX_MAGNITUDE
         num = _number_list(
             np.asarray(self.numerator, dtype=float).reshape(-1).tolist(),
             "controller.numerator",
             allow_empty=False,
+            floor=floor,
         )
         den = _number_list(
             np.asarray(self.denominator, dtype=float).reshape(-1).tolist(),
             "controller.denominator",
             allow_empty=False,
+            floor=floor,
         )
         if den[0] == 0.0:
             raise InputError(
@@ -640,27 +686,6 @@ class Controller:
         }
 
 
-def _read_json(path: str | Path, what: str) -> Any:
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{what} file {str(p)!r} does not exist: check the path") from None
-    except IsADirectoryError:
-        raise InputError(f"{what} path {str(p)!r} is a directory: give a JSON file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {what} file {str(p)!r} ({exc}): check the file") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"{what} file {str(p)!r} is not valid JSON (line {exc.lineno}, column {exc.colno}: "
-            f"{exc.msg}): fix the syntax"
-        ) from None
-    except RecursionError:
-        raise InputError(f"{what} file {str(p)!r} is nested too deeply: fix the file") from None
-
-
 def load_family(path: str | Path) -> AffineFamily:
     """Read and validate a family JSON file.
 
@@ -671,12 +696,12 @@ def load_family(path: str | Path) -> AffineFamily:
     ...
     intervalsysid.errors.InputError: family file '/nonexistent/family.json' does not exist: ...
     """
-    return AffineFamily.from_dict(_read_json(path, "family"))
+    return AffineFamily.from_dict(read_json_file(path, "family file"))
 
 
 def load_controller(path: str | Path) -> Controller:
     """Read and validate a controller JSON file ``{"domain", "dt", "numerator", "denominator"}``."""
-    return Controller.from_dict(_read_json(path, "controller"))
+    return Controller.from_dict(read_json_file(path, "controller file"))
 
 
 def _pad_left(c: NDArray[np.float64], length: int) -> NDArray[np.float64]:
@@ -711,6 +736,12 @@ def closed_loop_polynomial(family: AffineFamily, controller: Controller) -> Affi
     basis = np.array(rows) if rows else np.zeros((0, length))
     used = (nominal != 0) | np.any(basis != 0, axis=0)
     first = int(np.argmax(used)) if np.any(used) else length - 1
+    peak = float(max(np.max(np.abs(nominal)), np.max(np.abs(basis), initial=0.0)))
+    if peak > 0 and not (1 / MAX_MAGNITUDE <= peak <= MAX_MAGNITUDE):
+        # A tiny or huge controller: a positive power of two (exact) changes neither the
+        # roots nor the margin, and keeps the analysis' products within double range.
+        scale = 2.0 ** -math.floor(math.log2(peak))
+        nominal, basis = nominal * scale, basis * scale
     return AffinePolynomial(
         nominal[first:],
         basis[:, first:],

@@ -36,6 +36,7 @@ whose terms exceed the numerical limit even then raises InputError.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -425,7 +426,12 @@ def _to_s(x: NDArray[np.complex128], domain: Domain, dt: float | None) -> NDArra
         return x
     assert dt is not None
     with np.errstate(divide="ignore"):
-        return np.asarray(np.log(x) / dt, dtype=complex)
+        ln = np.log(np.asarray(x, dtype=complex))
+    # Real and imaginary parts apart: a complex division would turn log(0) = -inf into nan.
+    out = np.empty(ln.shape, dtype=complex)
+    out.real = ln.real / dt
+    out.imag = ln.imag / dt
+    return out
 
 
 def _ranges(
@@ -446,11 +452,16 @@ def _ranges(
     pts.append(xr + 0j)
     s = _to_s(np.concatenate(pts), domain, dt)
     s = s[np.isfinite(s)]
-    mod = np.abs(s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zeta = np.where(mod > 0, -s.real / mod, np.nan)
-    f_lo, f_hi = float(np.min(mod) / (2 * np.pi)), float(np.max(mod) / (2 * np.pi))
-    z_lo, z_hi = float(np.nanmin(zeta)), float(np.nanmax(zeta))
+    if s.size == 0:  # only z = 0 (s -> -inf): a delay, of infinite frequency, damping 1
+        f_lo, f_hi, z_lo, z_hi = np.inf, np.inf, 1.0, 1.0
+    else:
+        mod = np.abs(s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zeta = np.where(mod > 0, -s.real / mod, np.nan)
+        f_lo, f_hi = float(np.min(mod) / (2 * np.pi)), float(np.max(mod) / (2 * np.pi))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all nan: only s = 0, set below
+            z_lo, z_hi = float(np.nanmin(zeta)), float(np.nanmax(zeta))
     one = 1.0 if domain == "z" else 0.0  # the point mapping to s = 0
     inside_one = bool(points_in_polygon([one + 0j], poly)[0])
     if domain == "z" and bool(points_in_polygon([0j], poly)[0]):

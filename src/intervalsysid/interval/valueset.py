@@ -446,7 +446,9 @@ def value_set(poly: AffinePolynomial, points: ArrayLike, rho: float = 1.0) -> Va
             argmin[idx] = lam[:, :1] * sub(zero) + lam[:, 1:2] * sub(j) + lam[:, 2:] * sub(j + 1)
     arg_c = np.angle(c)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rel = np.angle(v / c[:, None]) if v.shape[1] else np.zeros_like(v.real)
+        # arg(v / c) as arg(v conj(c) / |c|): no quotient that overflows for a tiny centre.
+        unit = np.where(c != 0, np.conj(c) / np.abs(c), np.nan)
+        rel = np.angle(v * unit[:, None]) if v.shape[1] else np.zeros_like(v.real)
     lo = np.where(inside, np.nan, np.min(rel, axis=1))
     hi = np.where(inside, np.nan, np.max(rel, axis=1))
     return ValueSet(

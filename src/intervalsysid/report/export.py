@@ -114,8 +114,20 @@ def export_mat(path: str | Path, result: QuantifyResult) -> Path:
     ``num_nominal + num_basis' * a`` over ``den_nominal + den_basis' * b``), ``nonparametric``
     (``kind, value, num, den, num_s, den_s, covered_fraction``) and the scalar ``dt``.
     """
+    import io
+
     from scipy.io import savemat
 
     p = Path(path)
-    savemat(p, mat_contents(result), do_compression=True, oned_as="row")
+    buf = io.BytesIO()
+    savemat(buf, mat_contents(result), do_compression=True, oned_as="row")
+    data = bytearray(buf.getvalue())
+    # The 116-byte text of a MAT-file header holds a creation date: a fixed text instead, so
+    # that identical runs give identical files.
+    data[:MAT_HEADER_TEXT_BYTES] = MAT_HEADER_TEXT.ljust(MAT_HEADER_TEXT_BYTES).encode("ascii")
+    p.write_bytes(bytes(data))
     return p
+
+
+MAT_HEADER_TEXT = "MATLAB 5.0 MAT-file, Platform: posix, written by intervalsysid"
+MAT_HEADER_TEXT_BYTES = 116

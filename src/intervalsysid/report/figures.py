@@ -50,7 +50,8 @@ def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = FORMATS) 
     out = []
     with matplotlib.rc_context({"svg.hashsalt": "intervalsysid", "svg.fonttype": "none"}):
         for fmt in formats:
-            path = stem.with_suffix(f".{fmt}")
+            # Appended, not with_suffix: a stem such as "victim.x_envelope" keeps its name.
+            path = stem.parent / f"{stem.name}.{fmt}"
             meta: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
             fig.savefig(path, format=fmt, dpi=110, metadata=meta)
             out.append(path)
@@ -217,5 +218,7 @@ def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") 
         p0 = p_s0
     poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:m]]) for dp in rows])
     fig = analysis.plot_root_clusters(extra_roots=poles)
-    fig.suptitle(f"{family}: root clusters and poles of the realised models (Fig. 8)")
+    fig.suptitle(
+        f"{family}: root clusters and poles of the realised models (Fig. 8)", parse_math=False
+    )
     return fig

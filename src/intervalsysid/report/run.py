@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
-import signal
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._workers import init_worker
 from .figures import cluster_figure, envelope_figure, error_figure, noise_figure, save_figure
 
 if TYPE_CHECKING:
@@ -59,7 +59,10 @@ def write_run_figures(
         global _JOBS
         _JOBS = [(name, make, folder) for name, make in jobs]
         pool = ProcessPoolExecutor(
-            workers, mp_context=mp.get_context("fork"), initializer=_ignore_interrupt
+            workers,
+            mp_context=mp.get_context("fork"),
+            initializer=init_worker,
+            initargs=(os.getpid(),),
         )
         try:
             for name in pool.map(_draw, range(len(jobs))):
@@ -81,17 +84,6 @@ def write_run_figures(
 
 
 _JOBS: list[tuple[str, Callable[[], Any], Path]] = []
-
-
-def _ignore_interrupt() -> None:
-    # Ctrl-C reaches the whole process group: only the main process handles it.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from threadpoolctl import threadpool_limits
-
-    _LIMITS.append(threadpool_limits(1))  # the workers fill the cores already
-
-
-_LIMITS: list[Any] = []
 
 
 def _draw(index: int) -> str:
