@@ -186,6 +186,15 @@ def test_a_file_in_the_way_of_the_lock_is_not_overwritten(tmp_path):
     assert (tmp_path / ".out.intervalsysid-lock").read_text() == "my notes\n"
 
 
+def test_a_link_in_place_of_the_lock_is_not_followed(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("")  # empty: would look like a lock file to take over
+    (tmp_path / ".out.intervalsysid-lock").symlink_to(victim)
+    with pytest.raises(InputError, match="cannot write to"):
+        claim_output_dir(tmp_path / "out").__enter__()
+    assert victim.read_text() == "" and (tmp_path / ".out.intervalsysid-lock").is_symlink()
+
+
 def test_writing_needs_a_claim(tmp_path):
     folder = outputs.OutputFolder(tmp_path / "out")
     with pytest.raises(RuntimeError, match="claim"), folder.writing():

@@ -335,7 +335,9 @@ class _Lock:
         except ImportError:  # no flock (Windows): an exclusive create, stale if its pid is gone
             fcntl = None  # type: ignore[assignment]
         while True:
+            # Never through a symbolic link: the lock is a file of ours, beside the target.
             flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0)
+            flags |= getattr(os, "O_NOFOLLOW", 0)
             if fcntl is None:
                 flags |= os.O_EXCL
             try:
