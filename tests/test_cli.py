@@ -261,9 +261,12 @@ def _files_outside(root: Path, out: Path) -> dict[str, tuple[int, int]]:
 
 
 def test_family_names_from_a_file_never_become_paths(run_cli, tmp_path):
-    from intervalsysid.interval.examples import minimast_standin
-
-    fam = minimast_standin().to_dict()
+    fam = {
+        "domain": "z",
+        "dt": 0.1,
+        "numerator": [1.0],
+        "denominator": {"nominal": [1.0, -0.5], "basis": [[0, 1]], "lower": [-0.1], "upper": [0.1]},
+    }
     victim = tmp_path / "some" / "dir"
     victim.mkdir(parents=True)
     (victim / "victim.png").write_text("precious")
@@ -280,7 +283,7 @@ def test_family_names_from_a_file_never_become_paths(run_cli, tmp_path):
     src.write_text(json.dumps({"families": {n: fam for n in names}}))
     out = tmp_path / "run" / "analysis"
     before = _files_outside(tmp_path, out)
-    r = run_cli("analyze", src, "--out", out, "--freq-hz", "0.1:10:50")
+    r = run_cli("analyze", src, "--out", out, "--freq-hz", "0.1:5:50")
     assert r.code == 0, r.err
     assert _files_outside(tmp_path, out) == before  # nothing outside --out touched
     assert (victim / "victim.png").read_text() == "precious"

@@ -375,7 +375,7 @@ def _writing(tmp_path: Path, name: str):
 def test_a_signal_during_a_run_leaves_the_previous_result(tmp_path, sig, code, message):
     out = tmp_path / "run"
     _result(out, '{"previous": true}')
-    proc = _cli("demo", "minimast", "--out", out, "--force", "-q")
+    proc = _cli("demo", "minimast", "--bootstrap", "0", "--out", out, "--force", "-q")
     # Interrupt while the outputs are being written into the temporary folder (the figure
     # workers are drawing then).
     _wait_for(_writing(tmp_path, "run"), proc, "writing the outputs")
@@ -391,7 +391,7 @@ def test_a_signal_during_a_run_leaves_the_previous_result(tmp_path, sig, code, m
 
 def test_a_second_run_into_a_claimed_folder_is_refused_at_once(tmp_path):
     out = tmp_path / "run"
-    first = _cli("demo", "minimast", "--out", out, "-q")
+    first = _cli("demo", "minimast", "--bootstrap", "0", "--out", out, "-q")
     _wait_for(lambda: (tmp_path / ".run.intervalsysid-lock").exists(), first, "the claim")
     t0 = time.monotonic()
     second = _cli("demo", "minimast", "--out", out, "--force", "-q")
@@ -405,7 +405,7 @@ def test_a_second_run_into_a_claimed_folder_is_refused_at_once(tmp_path):
 
 def test_kill_9_leaves_no_worker_and_the_next_run_cleans_up(tmp_path):
     out = tmp_path / "run"
-    proc = _cli("demo", "minimast", "--out", out, "-q")
+    proc = _cli("demo", "minimast", "--bootstrap", "0", "--out", out, "-q")
     _wait_for(lambda: _writing(tmp_path, "run")() and _children(proc.pid), proc, "figures")
     workers = _children(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)
@@ -426,26 +426,33 @@ def test_kill_9_leaves_no_worker_and_the_next_run_cleans_up(tmp_path):
     assert _siblings(tmp_path) == ["mm.csv", "run"]
 
 
+def _family_file(tmp_path: Path) -> Path:
+    from intervalsysid.interval.examples import minimast_standin
+
+    path = tmp_path / "family.json"
+    path.write_text(json.dumps(minimast_standin().to_dict()))
+    return path
+
+
 def test_a_file_size_limit_is_reported_and_nothing_is_lost(tmp_path):
     """A real write failure, without privileges: RLIMIT_FSIZE makes large writes fail."""
     import resource
 
     out = tmp_path / "run"
     _result(out, "old")
+    family = _family_file(tmp_path)
 
     def limit() -> None:
-        resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
 
-    proc = _cli("demo", "minimast", "--out", out, "--force", "--bootstrap", "0", preexec_fn=limit)
+    proc = _cli("analyze", family, "--out", out, "--force", preexec_fn=limit)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2, err
     lines = err.strip().splitlines()
-    assert (
-        lines[-1].startswith("error: cannot write the results into")
-        and "File too large" in lines[-1]
-    )
+    assert lines[-1].startswith("error: cannot write the results into"), lines
+    assert "File too large" in lines[-1]
     assert (out / "result.json").read_text() == "old"
-    assert _siblings(tmp_path) == ["run"]
+    assert _siblings(tmp_path) == ["family.json", "run"]
 
 
 def _unshare_available() -> bool:
@@ -475,9 +482,10 @@ def _in_namespace(script: str, tmp_path: Path) -> subprocess.CompletedProcess:
 @needs_mounts
 def test_a_full_disk_is_reported_and_nothing_is_lost(tmp_path):
     (tmp_path / "disk").mkdir()
+    _family_file(tmp_path)
     r = _in_namespace(
-        'mount -t tmpfs -o size=400k tmpfs "$T/disk" && cd "$T" && '
-        '"$PY" -m intervalsysid demo minimast --bootstrap 0 --out disk/run -q; echo "rc=$?"; '
+        'mount -t tmpfs -o size=100k tmpfs "$T/disk" && cd "$T" && '
+        '"$PY" -m intervalsysid analyze family.json --out disk/run -q; echo "rc=$?"; '
         "ls -A disk",
         tmp_path,
     )
@@ -516,7 +524,7 @@ def test_a_read_only_home_gives_no_matplotlib_warning(tmp_path):
     (tmp_path / "home").write_text("a file, so nothing can be created below it")
     env = {k: v for k, v in os.environ.items() if k not in ("MPLCONFIGDIR", "XDG_CONFIG_HOME")}
     env.update(HOME=str(tmp_path / "home"), XDG_CACHE_HOME=str(tmp_path / "home" / "cache"))
-    proc = _cli("demo", "minimast", "--bootstrap", "0", "--out", tmp_path / "run", "-q", env=env)
+    proc = _cli("analyze", _family_file(tmp_path), "--out", tmp_path / "run", "-q", env=env)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert err == "" and out == ""

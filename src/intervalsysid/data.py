@@ -756,12 +756,10 @@ class _Variables:
                     continue
                 with zf.open(item) as fh:
                     version = npy.read_magic(fh)
-                    reader = (
-                        npy.read_array_header_1_0
-                        if version == (1, 0)
-                        else (npy.read_array_header_2_0)
-                    )
-                    shape, _, dtype = reader(fh)
+                    if version == (1, 0):
+                        shape, _, dtype = npy.read_array_header_1_0(fh)
+                    else:  # 2.0 and 3.0 share the layout (a longer header length field)
+                        shape, _, dtype = npy.read_array_header_2_0(fh)
                     header = fh.tell()
                 size = int(np.prod(shape)) if shape else 1
                 declared = size * dtype.itemsize
