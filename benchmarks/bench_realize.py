@@ -23,8 +23,8 @@ import numpy as np
 from intervalsysid.examples import minimast
 from intervalsysid.identify.nominal import identify_nominal
 from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
-from intervalsysid.realize.lsfit import realisation_problem
-from intervalsysid.realize.points import realise_chosen_points
+from intervalsysid.realize.lsfit import realization_problem
+from intervalsysid.realize.points import realize_chosen_points
 from intervalsysid.spectrum import error_spectrum
 
 
@@ -66,8 +66,8 @@ def main() -> None:
         ("automatic ranges + default calibrated family", calibrated, 3),
     )
     for label, unc, repeats in cases:
-        res = quantify(data, ident, unc, analyse=False)
-        t_fam = _time(lambda unc=unc: quantify(data, ident, unc, analyse=False), repeats)
+        res = quantify(data, ident, unc, analyze=False)
+        t_fam = _time(lambda unc=unc: quantify(data, ident, unc, analyze=False), repeats)
         t_all = _time(lambda unc=unc: quantify(data, ident, unc), repeats)
         print(
             f"quantify, Mini-Mast N=2000, {label}: N_p = {res.selection.n_points}, "
@@ -82,13 +82,13 @@ def main() -> None:
         idx = np.flatnonzero(spec.valid)[1:]
         # the N_p points with the largest error (the chosen ones are of that kind)
         idx = np.sort(idx[np.argsort(-np.abs(spec.g_e[idx]))[:n_points]])
-        prob = realisation_problem(spec.z, nom.num[0, 0], nom.den, "sk")
+        prob = realization_problem(spec.z, nom.num[0, 0], nom.den, "sk")
         args = (prob, idx, spec.g_e, spec.frequency_hz)
-        fast = realise_chosen_points(*args)
-        full = realise_chosen_points(*args, method="full")
-        t_fast = _time(lambda args=args: realise_chosen_points(*args), 5)
+        fast = realize_chosen_points(*args)
+        full = realize_chosen_points(*args, method="full")
+        t_fast = _time(lambda args=args: realize_chosen_points(*args), 5)
         t_full = _time(
-            lambda args=args: realise_chosen_points(*args, method="full"),
+            lambda args=args: realize_chosen_points(*args, method="full"),
             1 if n_points > 100 else 3,
         )
         diff = _block_error(fast.delta_p, full.delta_p)

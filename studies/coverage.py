@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+from intervalsysid.families.structures import parameter_coordinates, parameter_membership
+
 FAMILIES = (
     "discrete_structure1",
     "discrete_structure2",
@@ -93,7 +95,7 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
                 calibration_draws=cfg.calibration_draws,
                 jobs=1,
             ),
-            analyse=False,
+            analyze=False,
         )
     except InputError as exc:
         return {"seed": seed, "failed": str(exc)}
@@ -108,10 +110,15 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
         fam = res.families[name]
         truth = ps if name.startswith("continuous") else p
         ref = res.p_s0 if name.startswith("continuous") else p0
-        a, b = fam.coordinates(truth)
-        a_in, b_in = fam.membership(truth)
+        a, b = parameter_coordinates(fam, truth)
+        a_in, b_in = parameter_membership(fam, truth)
         den_in, num_in = bool(np.all(b_in)), bool(np.all(a_in))
-        lengths = np.concatenate([fam.den_upper - fam.den_lower, fam.num_upper - fam.num_lower])
+        lengths = np.concatenate(
+            [
+                fam.denominator.upper - fam.denominator.lower,
+                fam.numerator.upper - fam.numerator.lower,
+            ]
+        )
         if name.endswith("structure1"):
             err = np.abs(truth - ref)
         else:
@@ -130,10 +137,10 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
         out["response"] = response_coverage(res, actual)
     if cfg.clusters:
         out["clusters_hold_poles"] = clusters_hold_poles(res)
-    sv = res.families["discrete_structure2"].den_singular_values
+    sv = res.structures.singular_values["discrete_structure2"][1]
     out["sv_decades"] = float(np.log10(sv[0] / sv[-1])) if sv[-1] > 0 else float("inf")
-    out["perp_median"] = float(np.median(res.realisations.perp_ratio))
-    out["perp_max"] = float(np.max(res.realisations.perp_ratio))
+    out["perp_median"] = float(np.median(res.realizations.perp_ratio))
+    out["perp_max"] = float(np.max(res.realizations.perp_ratio))
     return out
 
 
@@ -144,7 +151,7 @@ def response_coverage(res: Any, actual: Any) -> dict[str, Any]:
     and the median width of the widened envelope relative to ``|g0|`` (``inf`` where a
     member has a pole on the unit circle).
     """
-    from intervalsysid.interval import AffineFamily, frequency_envelope
+    from intervalsysid.interval import frequency_envelope
     from intervalsysid.pipeline import combined_envelope_check
 
     spec = res.spectrum
@@ -158,7 +165,7 @@ def response_coverage(res: Any, actual: Any) -> dict[str, Any]:
         if n in res.families
     ]
     for name in names:
-        fam = AffineFamily.from_dict(res.families[name].to_dict())
+        fam = res.families[name]
         env = frequency_envelope(fam, spec.frequency_hz)
         chk = combined_envelope_check(env, g_true, everywhere, dG)
         ghat = combined_envelope_check(env, spec.g_hat, spec.valid, dG)
@@ -178,13 +185,13 @@ def response_coverage(res: Any, actual: Any) -> dict[str, Any]:
 
 def clusters_hold_poles(res: Any) -> bool:
     """Fig. 8's claim: the structure-2 root clusters contain every realised model's poles."""
-    from intervalsysid.interval import AffineFamily, family_root_clusters
+    from intervalsysid.interval import family_root_clusters
 
-    fam = AffineFamily.from_dict(res.families["discrete_structure2"].to_dict())
+    fam = res.families["discrete_structure2"]
     clusters = family_root_clusters(fam)
     p0 = res.nominal.parameters()
     m = res.nominal.order
-    poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:m]]) for dp in res.realisations.delta_p])
+    poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:m]]) for dp in res.realizations.delta_p])
     return bool(np.all(clusters.contains(poles, tol=1e-9)))
 
 

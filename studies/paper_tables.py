@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from intervalsysid.examples import minimast
+from intervalsysid.families.structures import parameter_coordinates
 from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
 from intervalsysid.selection import parse_ranges
 
@@ -31,8 +32,9 @@ def tables(seed: int, weighting: str, ranges: str | None) -> str:
     p0 = res.nominal.parameters()
     s1 = res.families["discrete_structure1"]
     s2 = res.families["discrete_structure2"]
-    lo = p0 + np.concatenate([s1.den_lower, s1.num_lower])
-    hi = p0 + np.concatenate([s1.den_upper, s1.num_upper])
+    den_sv = res.structures.singular_values["discrete_structure2"][1]
+    lo = p0 + np.concatenate([s1.denominator.lower, s1.numerator.lower])
+    hi = p0 + np.concatenate([s1.denominator.upper, s1.numerator.upper])
     t1 = tab["table1_structure1"]
     paper_rows = (
         t1["denominator_descending_z5_to_z0_monic_z6_omitted"] + t1["numerator_descending_z5_to_z0"]
@@ -58,7 +60,7 @@ def tables(seed: int, weighting: str, ranges: str | None) -> str:
             f"{p0[k]:.5g} | {lo[k]:.5g} | {hi[k]:.5g} | {'yes' if inside else 'NO'} |"
         )
     t2 = tab["table2_singular_values_vs_interval_lengths"]
-    lengths = np.sort(s1.den_upper - s1.den_lower)[::-1]
+    lengths = np.sort(s1.denominator.upper - s1.denominator.lower)[::-1]
     out += [
         "",
         "Table 2 (singular values of Delta_d next to structure-1 denominator interval lengths)",
@@ -70,9 +72,9 @@ def tables(seed: int, weighting: str, ranges: str | None) -> str:
         out.append(
             f"| {k + 1} | {t2['svd_of_Delta_d_descending'][k]:.4e} | "
             f"{t2['structure1_denominator_interval_lengths_descending'][k]:.4e} | "
-            f"{s2.den_singular_values[k]:.4e} | {lengths[k]:.4e} |"
+            f"{den_sv[k]:.4e} | {lengths[k]:.4e} |"
         )
-    a_true, b_true = s2.coordinates(p)
+    a_true, b_true = parameter_coordinates(s2, p)
     t3 = tab["table3_structure2"]
     out += [
         "",
@@ -84,17 +86,18 @@ def tables(seed: int, weighting: str, ranges: str | None) -> str:
     ]
     for k in range(6):
         pr = t3["denominator_rows_q1_to_q6"]["rows"][k]
-        inside = s2.den_lower[k] <= b_true[k] <= s2.den_upper[k]
+        inside = s2.denominator.lower[k] <= b_true[k] <= s2.denominator.upper[k]
         out.append(
-            f"| q{k + 1} | {pr[0]:.3e} | {pr[1]:.3e} | {pr[2]:.3e} | {s2.den_lower[k]:.3e} | "
-            f"{s2.den_upper[k]:.3e} | {b_true[k]:.3e} | {'yes' if inside else 'NO'} |"
+            f"| q{k + 1} | {pr[0]:.3e} | {pr[1]:.3e} | {pr[2]:.3e} | "
+            f"{s2.denominator.lower[k]:.3e} | {s2.denominator.upper[k]:.3e} | {b_true[k]:.3e} | "
+            f"{'yes' if inside else 'NO'} |"
         )
     for k in range(6):
         pr = t3["numerator_rows_r1_to_r6"]["rows"][k]
-        inside = s2.num_lower[k] <= a_true[k] <= s2.num_upper[k]
+        inside = s2.numerator.lower[k] <= a_true[k] <= s2.numerator.upper[k]
         out.append(
-            f"| r{k + 1} | {pr[0]:.3e} | {pr[1]:.3e} | {pr[2]:.3e} | {s2.num_lower[k]:.3e} | "
-            f"{s2.num_upper[k]:.3e} | {a_true[k]:.3e} | {'yes' if inside else 'NO'} |"
+            f"| r{k + 1} | {pr[0]:.3e} | {pr[1]:.3e} | {pr[2]:.3e} | {s2.numerator.lower[k]:.3e} | "
+            f"{s2.numerator.upper[k]:.3e} | {a_true[k]:.3e} | {'yes' if inside else 'NO'} |"
         )
     return "\n".join(out)
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from intervalsysid.data import load_data
 from intervalsysid.examples import robot_arm_path
+from intervalsysid.families.structures import parameter_contains
 from intervalsysid.identify.nominal import identify_nominal
 from intervalsysid.pipeline import (
     IdentifySettings,
@@ -65,8 +66,8 @@ def experiment(order: int = 6, weighting: str = "sk") -> dict[str, Any]:
         entry: dict[str, Any] = {
             "stable": an.stability.robustly_stable,
             "margin": an.stability.margin,
-            "other_half_model_inside": fam.contains(
-                p_s_other if name.startswith("continuous") else p_other
+            "other_half_model_inside": parameter_contains(
+                fam, p_s_other if name.startswith("continuous") else p_other
             ),
         }
         if name.startswith("discrete"):

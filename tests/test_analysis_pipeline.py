@@ -21,7 +21,7 @@ def test_every_realised_model_lies_inside_the_envelope(run, name):
     z = np.exp(2j * np.pi * env.frequency_hz * 0.02)
     p0 = run.nominal.parameters()
     lo, up = env.magnitude_lower, env.magnitude_upper
-    for dp in run.realisations.delta_p:
+    for dp in run.realizations.delta_p:
         mag = np.abs(_response(p0 + dp, z))
         assert np.all(mag >= lo * (1 - 1e-9)) and np.all(mag <= up * (1 + 1e-9))
 
@@ -29,7 +29,7 @@ def test_every_realised_model_lies_inside_the_envelope(run, name):
 def test_ghat_at_every_chosen_point_lies_inside_the_structure2_envelope(run):
     env = run.analysis["discrete_structure2"].envelope
     np.testing.assert_array_equal(env.frequency_hz, run.spectrum.frequency_hz)
-    idx = run.realisations.indices
+    idx = run.realizations.indices
     ghat = np.abs(run.spectrum.g_hat[idx])
     assert np.all(ghat >= env.magnitude_lower[idx] * (1 - 1e-9))
     assert np.all(ghat <= env.magnitude_upper[idx] * (1 + 1e-9))
@@ -44,11 +44,11 @@ def test_root_clusters_hold_the_poles_of_every_realised_model(run, name):
     clusters = run.analysis[name].root_clusters
     p0 = run.nominal.parameters() if name.startswith("discrete") else run.p_s0
     if name.startswith("discrete"):
-        rows = run.realisations.delta_p
+        rows = run.realizations.delta_p
     else:
         from intervalsysid.families.continuous import bilinear_deltas
 
-        _, rows = bilinear_deltas(run.realisations.delta_p, run.nominal.parameters(), 6, 5, 0.02)
+        _, rows = bilinear_deltas(run.realizations.delta_p, run.nominal.parameters(), 6, 5, 0.02)
     poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:6]]) for dp in rows])
     assert np.all(clusters.contains(poles, tol=1e-9))
     assert len([c for c in clusters.clusters if c.polygon.imag.max() > 0]) == 3

@@ -100,11 +100,11 @@ def test_failed_and_unstable_redraws_are_counted_never_dropped(setting, monkeypa
     real = bs._identify
     calls = {"n": 0}
 
-    def flaky(y):
+    def flaky(st, y):
         calls["n"] += 1
         if calls["n"] % 10 == 0:
             return None, "order 6 is above what the data support"
-        return real(y)
+        return real(st, y)
 
     monkeypatch.setattr(bs, "_identify", flaky)
     res = bootstrap_nominal(data, nom, draws=30, jobs=1)
@@ -112,9 +112,9 @@ def test_failed_and_unstable_redraws_are_counted_never_dropped(setting, monkeypa
     assert all("above what the data support" in f["reason"] for f in res.failed)
     assert res.to_dict()["failed"] == 3
 
-    def failing(y):
+    def failing(st, y):
         calls["n"] += 1
-        return (None, "boom") if calls["n"] % 3 == 0 else real(y)
+        return (None, "boom") if calls["n"] % 3 == 0 else real(st, y)
 
     monkeypatch.setattr(bs, "_identify", failing)
     with pytest.raises(InputError, match="bootstrap redraws failed to identify"):

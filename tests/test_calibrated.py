@@ -5,6 +5,7 @@ import pytest
 
 from intervalsysid.errors import InputError
 from intervalsysid.families.calibrated import calibrated_family, loo_factor
+from intervalsysid.families.structures import parameter_contains
 
 
 def _regression_draws(rng, X, theta, sigma, B):
@@ -39,8 +40,8 @@ def test_loo_box_reaches_its_level_on_a_linear_fit():
     for _ in range(reps):
         est, draws = _regression_draws(rng, X, theta, 0.2, 100)
         # parameters split as "denominator" (first 2) and "numerator" (last 2) blocks
-        fam, cal = calibrated_family(draws, est, order=2, level=level)
-        inside += fam.contains(theta)
+        fam, cal = calibrated_family(draws, est, order=2, dt=1.0, level=level)
+        inside += parameter_contains(fam, theta)
         assert cal.loo_coverage >= level
     coverage = inside / reps
     assert abs(coverage - level) < 0.045, coverage
@@ -74,10 +75,16 @@ def test_double_bootstrap_rule_on_a_linear_fit():
                 )
             )
         fam, cal = calibrated_family(
-            np.array(outer), est, order=1, level=level, inner=inner, inner_of=np.array(outer)
+            np.array(outer),
+            est,
+            order=1,
+            dt=1.0,
+            level=level,
+            inner=inner,
+            inner_of=np.array(outer),
         )
         assert cal.method == "double bootstrap"
-        inside += fam.contains(theta)
+        inside += parameter_contains(fam, theta)
     assert abs(inside / reps - level) < 0.075, inside / reps  # 3 standard errors
 
 
@@ -85,11 +92,11 @@ def test_box_is_symmetric_about_the_nominal_and_scales_with_the_spread():
     rng = np.random.default_rng(2)
     p0 = np.array([-1.2, 0.5, 0.3, 0.1])
     draws = p0 + 1e-3 * rng.standard_normal((200, 4))
-    fam, cal = calibrated_family(draws, p0, order=2)
-    assert fam.contains(p0)
-    np.testing.assert_allclose(fam.den_lower, -fam.den_upper)
-    wide, cal2 = calibrated_family(p0 + 10 * (draws - p0), p0, order=2)
-    np.testing.assert_allclose(wide.den_upper, 10 * fam.den_upper, rtol=1e-9)
+    fam, cal = calibrated_family(draws, p0, order=2, dt=1.0)
+    assert parameter_contains(fam, p0)
+    np.testing.assert_allclose(fam.denominator.lower, -fam.denominator.upper)
+    wide, cal2 = calibrated_family(p0 + 10 * (draws - p0), p0, order=2, dt=1.0)
+    np.testing.assert_allclose(wide.denominator.upper, 10 * fam.denominator.upper, rtol=1e-9)
     assert cal2.factor == pytest.approx(cal.factor)
 
 
@@ -102,4 +109,4 @@ def test_gaussian_draws_give_the_textbook_factor():
 @pytest.mark.parametrize("level", [0.0, 1.0, -0.5, 1.5])
 def test_level_outside_the_open_interval(level):
     with pytest.raises(InputError, match="strictly between 0 and 1"):
-        calibrated_family(np.zeros((30, 2)), np.zeros(2), order=1, level=level)
+        calibrated_family(np.zeros((30, 2)), np.zeros(2), order=1, dt=1.0, level=level)

@@ -5,8 +5,8 @@ import pytest
 
 from intervalsysid.examples import minimast
 from intervalsysid.identify.nominal import identify_nominal
-from intervalsysid.realize.lsfit import WEIGHTINGS, realisation_problem
-from intervalsysid.realize.points import realise_chosen_points
+from intervalsysid.realize.lsfit import WEIGHTINGS, realization_problem
+from intervalsysid.realize.points import realize_chosen_points
 from intervalsysid.selection import choose_frequencies
 from intervalsysid.spectrum import error_spectrum
 
@@ -23,8 +23,8 @@ def setting():
 @pytest.mark.parametrize("weighting", WEIGHTINGS)
 def test_each_realised_model_reproduces_ghat_at_its_point(setting, weighting):
     nom, spec, sel = setting
-    prob = realisation_problem(spec.z, nom.num[0, 0], nom.den, weighting)
-    res = realise_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
+    prob = realization_problem(spec.z, nom.num[0, 0], nom.den, weighting)
+    res = realize_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
     assert res.n_points == sel.n_points and not res.skipped
     p0 = prob.p0
     for k, i in enumerate(res.indices):
@@ -36,8 +36,8 @@ def test_each_realised_model_reproduces_ghat_at_its_point(setting, weighting):
 
 def test_decomposition_of_fig_2_and_eq_18(setting):
     nom, spec, sel = setting
-    prob = realisation_problem(spec.z, nom.num[0, 0], nom.den, "sk")
-    res = realise_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
+    prob = realization_problem(spec.z, nom.num[0, 0], nom.den, "sk")
+    res = realize_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
     ge = spec.g_e[res.indices]
     # g_e = tau dg + dg_perp with dg_perp orthogonal to dg as plane vectors
     np.testing.assert_allclose(res.tau * res.delta_g + res.delta_g_perp, ge, rtol=1e-12)
@@ -61,9 +61,9 @@ def test_decomposition_of_fig_2_and_eq_18(setting):
 
 def test_low_rank_and_full_paths_give_the_same_models(setting):
     nom, spec, sel = setting
-    prob = realisation_problem(spec.z, nom.num[0, 0], nom.den, "sk")
-    a = realise_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
-    b = realise_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz, method="full")
+    prob = realization_problem(spec.z, nom.num[0, 0], nom.den, "sk")
+    a = realize_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz)
+    b = realize_chosen_points(prob, sel.indices, spec.g_e, spec.frequency_hz, method="full")
     for blk in (slice(0, 6), slice(6, None)):
         err = np.linalg.norm(a.delta_p[:, blk] - b.delta_p[:, blk], axis=1)
         assert np.all(err <= 1e-9 * np.linalg.norm(b.delta_p[:, blk], axis=1))
@@ -71,11 +71,11 @@ def test_low_rank_and_full_paths_give_the_same_models(setting):
 
 def test_a_singular_point_is_skipped_and_reported_not_nan(setting):
     nom, spec, sel = setting
-    prob = realisation_problem(spec.z, nom.num[0, 0], nom.den, "sk")
+    prob = realization_problem(spec.z, nom.num[0, 0], nom.den, "sk")
     ge = spec.g_e.copy()
     i = int(sel.indices[2])
     ge[i] = 0.0  # no error there: both sensitivities vanish, Eq. 17 is singular
-    res = realise_chosen_points(prob, sel.indices, ge, spec.frequency_hz)
+    res = realize_chosen_points(prob, sel.indices, ge, spec.frequency_hz)
     assert res.n_points == sel.n_points - 1
     assert [s["index"] for s in res.skipped] == [i]
     assert "singular" in res.skipped[0]["reason"]

@@ -130,7 +130,7 @@ def test_python_control_exports():
         minimast.generate(seed=0).data,
         IdentifySettings(6, num_degree=5),
         UncertaintySettings(bound=5e-8),
-        analyse=False,
+        analyze=False,
     )
     ss = nominal_to_control(res)
     assert isinstance(ss, control.StateSpace) and ss.dt == 0.02

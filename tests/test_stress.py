@@ -6,6 +6,7 @@ import pytest
 from intervalsysid.data import IOData
 from intervalsysid.errors import InputError
 from intervalsysid.examples import minimast
+from intervalsysid.families.structures import parameter_contains
 from intervalsysid.identify.nominal import identify_nominal
 from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
 from intervalsysid.simulate import simulate
@@ -52,14 +53,16 @@ def test_high_orders_noise_free(order):
 def test_order_20_with_noise_runs_end_to_end_and_fits_exactly():
     A, B, C, poles = modal_system(FREQS20, np.linspace(0.005, 0.02, 10), 0.01)
     data = record(A, B, C, noise=0.01)
-    res = quantify(data, IdentifySettings(20, num_degree=19), UncertaintySettings(), analyse=False)
+    res = quantify(data, IdentifySettings(20, num_degree=19), UncertaintySettings(), analyze=False)
     assert res.nominal.stable
     assert nearest(res.nominal.poles, poles).max() < 1e-2
-    assert res.realisations.n_points > 0
-    assert np.all(res.realisations.fit_error < 1e-8)
+    assert res.realizations.n_points > 0
+    assert np.all(res.realizations.fit_error < 1e-8)
     assert res.nominal_refit_error < 1e-6
     s2 = res.families["discrete_structure2"]
-    assert all(s2.contains(res.nominal.parameters() + dp) for dp in res.realisations.delta_p)
+    assert all(
+        parameter_contains(s2, res.nominal.parameters() + dp) for dp in res.realizations.delta_p
+    )
 
 
 @pytest.mark.parametrize("scale", [1e-9, 1e9])
@@ -67,19 +70,21 @@ def test_results_scale_with_the_output(scale):
     rec = minimast.generate(seed=0).data
     scaled = IOData(u=rec.u, y=scale * rec.y, dt=rec.dt)
     ident = IdentifySettings(6, num_degree=5)
-    a = quantify(rec, ident, UncertaintySettings(bound=5e-8), analyse=False)
-    b = quantify(scaled, ident, UncertaintySettings(bound=scale * 5e-8), analyse=False)
+    a = quantify(rec, ident, UncertaintySettings(bound=5e-8), analyze=False)
+    b = quantify(scaled, ident, UncertaintySettings(bound=scale * 5e-8), analyze=False)
     np.testing.assert_allclose(b.nominal.den, a.nominal.den, rtol=1e-9)
     np.testing.assert_allclose(b.nominal.num, scale * a.nominal.num, rtol=1e-8)
     np.testing.assert_array_equal(b.selection.indices, a.selection.indices)
     for name in a.families:
         fa, fb = a.families[name], b.families[name]
-        np.testing.assert_allclose(fb.den_upper, fa.den_upper, rtol=1e-6, atol=1e-12)
         np.testing.assert_allclose(
-            fb.num_upper,
-            scale * fa.num_upper,
+            fb.denominator.upper, fa.denominator.upper, rtol=1e-6, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            fb.numerator.upper,
+            scale * fa.numerator.upper,
             rtol=1e-6,
-            atol=1e-12 * scale * np.abs(fa.num_upper).max(),
+            atol=1e-12 * scale * np.abs(fa.numerator.upper).max(),
         )
     assert b.nonparametric.value == pytest.approx(scale * a.nonparametric.value)
 
@@ -111,8 +116,8 @@ def test_a_mode_near_nyquist():
     model = identify_nominal(data, 4, num_degree=3)
     assert nearest(model.poles, poles).max() < 1e-3
     assert max(m.frequency_hz for m in model.modes) == pytest.approx(47.5, rel=2e-3)
-    res = quantify(data, IdentifySettings(4, num_degree=3), UncertaintySettings(), analyse=False)
-    assert res.realisations.n_points > 0 and np.all(res.realisations.fit_error < 1e-8)
+    res = quantify(data, IdentifySettings(4, num_degree=3), UncertaintySettings(), analyze=False)
+    assert res.realizations.n_points > 0 and np.all(res.realizations.fit_error < 1e-8)
 
 
 def test_an_unstable_nominal_model_is_reported(run_cli, tmp_path):
@@ -126,7 +131,7 @@ def test_an_unstable_nominal_model_is_reported(run_cli, tmp_path):
     from intervalsysid.pipeline import nominal_warnings
 
     assert any("unstable" in w for w in nominal_warnings(model))
-    res = quantify(data, IdentifySettings(2, num_degree=1), UncertaintySettings(), analyse=False)
+    res = quantify(data, IdentifySettings(2, num_degree=1), UncertaintySettings(), analyze=False)
     assert any("the nominal model is unstable" in w for w in res.warnings)
 
 

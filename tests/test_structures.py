@@ -5,6 +5,8 @@ from hypothesis import strategies as st
 
 from intervalsysid.families.structures import (
     box_family,
+    parameter_contains,
+    parameter_coordinates,
     structure1_family,
     structure2_family,
     structure3_modes,
@@ -17,39 +19,51 @@ def run(minimast_run):
 
 
 def test_structure1_bounds_are_eq_21(run):
-    dp = run.realisations.delta_p
+    dp = run.realizations.delta_p
     s1 = run.families["discrete_structure1"]
-    np.testing.assert_array_equal(s1.den_lower, np.minimum(dp[:, :6].min(0), 0))
-    np.testing.assert_array_equal(s1.den_upper, np.maximum(dp[:, :6].max(0), 0))
-    np.testing.assert_array_equal(s1.num_lower, np.minimum(dp[:, 6:].min(0), 0))
-    np.testing.assert_array_equal(s1.num_upper, np.maximum(dp[:, 6:].max(0), 0))
+    np.testing.assert_array_equal(s1.denominator.lower, np.minimum(dp[:, :6].min(0), 0))
+    np.testing.assert_array_equal(s1.denominator.upper, np.maximum(dp[:, :6].max(0), 0))
+    np.testing.assert_array_equal(s1.numerator.lower, np.minimum(dp[:, 6:].min(0), 0))
+    np.testing.assert_array_equal(s1.numerator.upper, np.maximum(dp[:, 6:].max(0), 0))
     # Eq. 22: every realised model is a member, and so is the nominal
     p0 = run.nominal.parameters()
-    assert s1.contains(p0)
-    assert all(s1.contains(p0 + row) for row in dp)
+    assert parameter_contains(s1, p0)
+    assert all(parameter_contains(s1, p0 + row) for row in dp)
 
 
 def test_structure2_bases_orthonormal_and_bounds_hold_every_coordinate(run):
     s2 = run.families["discrete_structure2"]
-    Ud = s2.den_basis[:, 1:]
+    Ud = s2.denominator.basis[:, 1:]
     np.testing.assert_allclose(Ud @ Ud.T, np.eye(6), atol=1e-12)
-    np.testing.assert_allclose(s2.num_basis @ s2.num_basis.T, np.eye(6), atol=1e-12)
-    assert np.all(s2.den_basis[:, 0] == 0)  # members stay monic
-    dp = run.realisations.delta_p
+    np.testing.assert_allclose(s2.numerator.basis @ s2.numerator.basis.T, np.eye(6), atol=1e-12)
+    assert np.all(s2.denominator.basis[:, 0] == 0)  # members stay monic
+    dp = run.realizations.delta_p
     q = dp[:, :6] @ Ud.T  # Delta q_i = U^T Delta d_i (Eq. 26)
-    r = dp[:, 6:] @ s2.num_basis.T
-    assert np.all((q >= s2.den_lower) & (q <= s2.den_upper))
-    assert np.all((r >= s2.num_lower) & (r <= s2.num_upper))
-    np.testing.assert_allclose(s2.den_coordinates, q, rtol=1e-12, atol=1e-18)
+    r = dp[:, 6:] @ s2.numerator.basis.T
+    assert np.all((q >= s2.denominator.lower) & (q <= s2.denominator.upper))
+    assert np.all((r >= s2.numerator.lower) & (r <= s2.numerator.upper))
+    p0 = run.nominal.parameters()
+    located = np.array([parameter_coordinates(s2, p0 + row)[1] for row in dp])
+    np.testing.assert_allclose(located, q, rtol=1e-9, atol=1e-15)
     sv = np.linalg.svd(dp[:, :6].T, compute_uv=False)
-    np.testing.assert_allclose(s2.den_singular_values, sv, rtol=1e-12)
-    assert all(s2.contains(run.nominal.parameters() + row) for row in dp)
+    den_sv = run.structures.singular_values["discrete_structure2"][1]
+    np.testing.assert_allclose(den_sv, sv, rtol=1e-12)
+    assert all(parameter_contains(s2, run.nominal.parameters() + row) for row in dp)
 
 
 def test_structure1_is_structure2_with_the_identity_basis(run):
-    dp = run.realisations.delta_p
+    dp = run.realizations.delta_p
     s1 = run.families["discrete_structure1"]
-    boxed = box_family("structure1", dp, s1.num0, s1.den0, np.eye(6), np.eye(6), "z", 0.02)
+    boxed = box_family(
+        "structure1",
+        dp,
+        s1.numerator.nominal,
+        s1.denominator.nominal,
+        np.eye(6),
+        np.eye(6),
+        "z",
+        0.02,
+    )
     assert boxed.to_dict() == s1.to_dict()
 
 
@@ -76,14 +90,14 @@ def test_structure2_box_contains_every_point_random(n_points, seed):
     s1 = structure1_family(dp, [1.0, 2.0], [1.0, 0.5, 0.2, 0.1], "z", 0.1)
     p0 = np.array([0.5, 0.2, 0.1, 1.0, 2.0])
     for row in dp:
-        assert s2.contains(p0 + row, rtol=1e-9)
-        assert s1.contains(p0 + row)
+        assert parameter_contains(s2, p0 + row, rtol=1e-9)
+        assert parameter_contains(s1, p0 + row)
 
 
 def test_structure3_intervals_hold_the_nominal_and_every_realised_mode(run):
     s3 = run.structure3["discrete"]
     assert [m["kind"] for m in s3["modes"]] == ["pair"] * 3
-    assert s3["models"] == run.realisations.n_points + 1 and s3["unmatched"] == 0
+    assert s3["models"] == run.realizations.n_points + 1 and s3["unmatched"] == 0
     for mode, nominal in zip(s3["modes"], run.nominal.modes, strict=True):
         lo, hi = mode["frequency_hz"]
         assert lo <= nominal.frequency_hz <= hi
@@ -92,7 +106,7 @@ def test_structure3_intervals_hold_the_nominal_and_every_realised_mode(run):
         assert len(mode["a"]) == 2 and len(mode["b"]) == 2
     # every realised model's poles fall into the matched mode's frequency range
     p0 = run.nominal.parameters()
-    for row in run.realisations.delta_p:
+    for row in run.realizations.delta_p:
         p = p0 + row
         poles = np.roots(np.r_[1.0, p[:6]])
         f = np.abs(np.log(poles[poles.imag > 0])) / (2 * np.pi * 0.02)

@@ -1,10 +1,12 @@
 """Command line: argument parsing, the terminal summary, and error reporting only.
 
-Every command is a thin layer over the Python API (:mod:`intervalsysid.pipeline`).  A
-problem the user can fix (:class:`~intervalsysid.errors.InputError`, or a usage error)
-prints one line ``error: ...`` on stderr and exits with status 2; ``--debug`` (anywhere on
-the command line, or ``INTERVALSYSID_DEBUG=1``) shows the traceback instead.  Results are
-written to a temporary folder and moved into place only when the run succeeded.
+Every command is a thin layer over the library: the options are generated from the settings
+dataclasses (:mod:`intervalsysid.settings`, the one source of defaults and help), the work
+is :func:`~intervalsysid.pipeline.quantify` and friends, and the run folder is written by
+:func:`~intervalsysid.run_folder.write_run`.  A problem the user can fix
+(:class:`~intervalsysid.errors.InputError`, or a usage error) prints one line
+``error: ...`` on stderr and exits with status 2; ``--debug`` (anywhere on the command line,
+or ``INTERVALSYSID_DEBUG=1``) shows the traceback instead.
 """
 
 from __future__ import annotations
@@ -24,6 +26,13 @@ import numpy as np
 
 from . import __version__
 from .errors import InputError
+from .settings import (
+    BenchmarkSettings,
+    DataSettings,
+    IdentifySettings,
+    UncertaintySettings,
+    cli_fields,
+)
 
 __all__ = ["cli", "main"]
 
@@ -47,7 +56,7 @@ def _common(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 # Options that say how to run, not what to compute: never part of the recorded settings.
-_RUN_CONTROL = {"out", "force", "quiet", "timings", "config", "debug"}
+_RUN_CONTROL = {"out", "force", "quiet", "timings", "config", "debug", "jobs"}
 
 
 def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None) -> None:
@@ -101,116 +110,83 @@ def _config_option(f: Callable[..., Any]) -> Callable[..., Any]:
     )(f)
 
 
-def _settings_used(ctx: click.Context) -> dict[str, Any]:
-    """The command's options as finally resolved (file, command line, defaults)."""
-    out: dict[str, Any] = {}
-    for p in ctx.command.params:
-        if p.name is None or p.name in _RUN_CONTROL or p.name not in ctx.params:
-            continue
-        value = ctx.params[p.name]
-        if isinstance(value, tuple):
-            value = list(value)
-        if isinstance(value, Path):
-            value = str(value.resolve())
-        out["data" if p.name == "data_file" else p.name] = value
-    return out
-
-
-def _resolved(result: Any) -> dict[str, Any]:
-    """The defaults a run resolved, to fill the options left at 'default' in the record."""
-    nom = result.nominal
-    out: dict[str, Any] = {
-        "num_degree": nom.num_degree,
-        "observer_order": nom.observer_order,
-        "hankel_rows": nom.hankel_rows,
-        "hankel_cols": nom.hankel_cols,
-    }
-    unc = getattr(result, "settings", None)
-    if hasattr(result, "selection"):
-        out["level"] = result.selection.level
-        if unc.bound is not None:
-            out["bound"] = unc.bound
-        out["weighting"] = unc.weighting
-        out["input_floor"] = unc.input_floor
-        out["bootstrap"] = unc.bootstrap
-    return out
-
-
-def _write_settings(
-    tmp: Path, ctx: click.Context, command: str, resolved: dict[str, Any] | None = None
-) -> dict[str, Any]:
-    """Write ``settings.toml`` (re-runnable) and return the settings for ``result.json``.
-
-    Options left at their default are recorded with the value the run resolved for them
-    (observer order, Hankel size, numerator degree, bound, weighting), so the file repeats
-    the run even if a later version changes a default.
-    """
-    from .config import dump_toml
-
-    used = _settings_used(ctx)
-    for key, value in (resolved or {}).items():
-        if key in used and used[key] is None:
-            used[key] = value
-    header = (
-        f"Settings of 'intervalsysid {command}' as run; repeat with\n"
-        f"intervalsysid {command} --config settings.toml --out NEW_DIR"
-    )
-    (tmp / "settings.toml").write_text(dump_toml(used, header), encoding="utf-8")
-    # No paths in result.json: the data file is named in 'data' and in 'provenance'.
-    return {k: v for k, v in used.items() if k != "data"}
-
-
-def _with_settings_used(record: dict[str, Any], used: dict[str, Any]) -> dict[str, Any]:
-    """``record`` with ``settings_used`` right after ``settings``."""
-    out: dict[str, Any] = {}
-    for k, v in record.items():
-        out[k] = v
-        if k == "settings":
-            out["settings_used"] = used
-    return out
-
-
 def _out_options(f: Callable[..., Any]) -> Callable[..., Any]:
     f = click.option(
-        "--force", is_flag=True, help="Replace an existing output folder (only on success)."
+        "--force", is_flag=True, help="Replace an earlier result of this tool (only on success)."
     )(f)
     f = click.option(
         "--out",
         "out",
         required=True,
         type=click.Path(file_okay=False, path_type=Path),
-        help="Output folder (created; must not hold a result unless --force).",
+        help="Output folder (claimed before the work; see docs/reliability.md).",
     )(f)
     return f
 
 
-def _model_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    f = click.option(
-        "--hankel-cols",
-        type=int,
+def _jobs_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option(
+        "--jobs",
+        type=click.IntRange(min=1, max=1024),
         default=None,
-        help="ERA block columns (default: see docs/identification.md).",
+        help="Worker processes for the bootstrap and the figures (default: the cores).",
     )(f)
-    f = click.option(
-        "--hankel-rows",
-        type=int,
-        default=None,
-        help="ERA block rows (default: max(10 m/q, 2 p, 20)).",
-    )(f)
-    f = click.option(
-        "--observer-order",
-        type=int,
-        default=None,
-        help="OKID observer order p (default: max(4 m/q, 10), capped by N).",
-    )(f)
-    f = click.option(
-        "--num-degree",
-        type=int,
-        default=None,
-        help="Numerator degree: m (biproper) or m-1 (strictly proper). "
-        "Default: m-1 unless the direct term D is significant.",
-    )(f)
-    return f
+
+
+def _settings_options(
+    *groups: type, defaults: dict[str, Any] | None = None, required: tuple[str, ...] = ()
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """The click options (and argument) of settings classes, in field order.
+
+    ``defaults`` overrides a field's default for this command (the demo's order 6);
+    ``required`` names fields without a default here.  ``--auto-ranges``, a flag with no
+    field of its own (``ranges`` None means automatic), follows ``--ranges``.
+    """
+    decorators: list[Callable[[Callable[..., Any]], Callable[..., Any]]] = []
+    for group in groups:
+        for fld in cli_fields(group):
+            default = (defaults or {}).get(fld.name, fld.default)
+            if fld.flag is None:
+                decorators.append(
+                    click.argument(fld.param, metavar="DATA", type=click.Path(path_type=Path))
+                )
+                continue
+            if isinstance(fld.type, tuple):
+                kind: Any = click.Choice(list(fld.type))
+            else:
+                kind = fld.type
+            extra: dict[str, Any] = {}
+            if fld.name not in required:
+                extra["default"] = default  # a required option has none (click >= 8.2)
+            decorators.append(
+                click.option(
+                    fld.flag,
+                    fld.param,
+                    type=None if fld.multiple else kind,
+                    multiple=fld.multiple,
+                    required=fld.name in required,
+                    show_default=fld.show_default or fld.name in (defaults or {}),
+                    metavar=fld.metavar,
+                    help=fld.help,
+                    **extra,
+                )
+            )
+            if fld.name == "ranges":
+                decorators.append(
+                    click.option(
+                        "--auto-ranges",
+                        is_flag=True,
+                        help="Choose the ranges around the identified modes (the default "
+                        "without --ranges).",
+                    )
+                )
+
+    def apply(f: Callable[..., Any]) -> Callable[..., Any]:
+        for dec in reversed(decorators):  # click lists options in decorator order
+            f = dec(f)
+        return f
+
+    return apply
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -226,221 +202,44 @@ def cli() -> None:
     """
 
 
-def _uncertainty_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    f = click.option(
-        "--calibration-draws",
-        type=int,
-        default=40,
-        show_default=True,
-        help="Double bootstrap: how many redraws get a second level.",
-    )(f)
-    f = click.option(
-        "--inner-bootstrap",
-        type=int,
-        default=20,
-        show_default=True,
-        help="Double bootstrap: redraws of each of those.",
-    )(f)
-    f = click.option(
-        "--calibration",
-        type=click.Choice(["double", "loo"]),
-        default="double",
-        show_default=True,
-        help="Width rule of the calibrated family: double bootstrap or leave-one-out.",
-    )(f)
-    f = click.option(
-        "--coverage-level",
-        type=float,
-        default=0.95,
-        show_default=True,
-        help="Joint coverage the calibrated family is sized for, in (0, 1).",
-    )(f)
-    f = click.option(
-        "--block-length",
-        type=int,
-        default=None,
-        help="Block length of --resampling block (default 4 N^(1/3)).",
-    )(f)
-    f = click.option(
-        "--resampling",
-        type=click.Choice(["phase", "block"]),
-        default="phase",
-        show_default=True,
-        help="Bootstrap redraws of the output error: phase-randomised or moving blocks.",
-    )(f)
-    f = click.option(
-        "--bootstrap-seed",
-        type=int,
-        default=0,
-        show_default=True,
-        help="Seed of the bootstrap redraws.",
-    )(f)
-    f = click.option(
-        "--bootstrap",
-        "bootstrap",
-        type=int,
-        default=None,
-        help="Bootstrap redraws B for the calibrated family (default 100; 0 leaves it out).",
-    )(f)
-    f = click.option(
-        "--weight-order",
-        type=int,
-        default=2,
-        show_default=True,
-        help="Order of the fitted weight (with --bound-kind weight).",
-    )(f)
-    f = click.option(
-        "--bound-coverage",
-        type=float,
-        default=0.95,
-        show_default=True,
-        help="Share of the frequencies outside the ranges a chosen bound must cover.",
-    )(f)
-    f = click.option(
-        "--bound-kind",
-        type=click.Choice(["constant", "weight"]),
-        default="constant",
-        show_default=True,
-        help="Nonparametric bound: a constant |Delta G|, or a fitted weight W(z).",
-    )(f)
-    f = click.option(
-        "--input-floor",
-        type=float,
-        default=None,
-        help="Input-DFT level (relative to its RMS) below which a frequency is flagged "
-        "(default 1e-6).",
-    )(f)
-    f = click.option(
-        "--segment-length", type=int, default=None, help="Welch segment for --estimator h1."
-    )(f)
-    f = click.option(
-        "--estimator",
-        type=click.Choice(["dft", "h1"]),
-        default="dft",
-        show_default=True,
-        help="Model-error spectrum: the paper's DFT ratio, or Welch-averaged H1.",
-    )(f)
-    f = click.option(
-        "--weighting",
-        type=click.Choice(["levy", "sk"]),
-        default=None,
-        help="Weighting of the least-squares realisation (default sk, see docs/coverage.md).",
-    )(f)
-    f = click.option(
-        "--level",
-        type=float,
-        default=None,
-        help="Level |g_e| must exceed at a chosen point (default: --bound if given, "
-        "else 5 x median |g_e|).",
-    )(f)
-    f = click.option(
-        "--bound",
-        type=float,
-        default=None,
-        help="Constant nonparametric bound |Delta G| (default: the --bound-coverage "
-        "quantile of |g_e| outside the ranges); also the level unless --level is given.",
-    )(f)
-    f = click.option(
-        "--auto-ranges",
-        is_flag=True,
-        help="Choose the ranges around the identified modes (the default without --ranges).",
-    )(f)
-    f = click.option(
-        "--ranges",
-        default=None,
-        metavar="LO:HI,...",
-        help="Frequency ranges in Hz for the parametric uncertainty, e.g. 0.6:1.0,4.2:4.5.",
-    )(f)
-    return f
+def _fields_of(group: type, kw: dict[str, Any]) -> dict[str, Any]:
+    return {f.name: kw[f.param] for f in cli_fields(group)}
 
 
-def _uncertainty_settings(kw: dict[str, Any], default_bound: float | None = None) -> Any:
-    from .pipeline import DEFAULT_BOOTSTRAP, DEFAULT_WEIGHTING, UncertaintySettings
+def _identify_settings(kw: dict[str, Any], num_degree: int | None = None) -> IdentifySettings:
+    values = _fields_of(IdentifySettings, kw)
+    if values["num_degree"] is None:
+        values["num_degree"] = num_degree
+    return IdentifySettings(**values)
+
+
+def _uncertainty_settings(
+    kw: dict[str, Any], default_bound: float | None = None
+) -> UncertaintySettings:
     from .selection import parse_ranges
-    from .spectrum import DEFAULT_INPUT_FLOOR
 
+    values = _fields_of(UncertaintySettings, kw)
     if kw["ranges"] and kw["auto_ranges"]:
         raise InputError("--ranges and --auto-ranges exclude each other: give one of them")
     ranges = parse_ranges(kw["ranges"]) if kw["ranges"] else None
     if kw["ranges"] is not None and not ranges:
         raise InputError("--ranges is empty: give LO:HI in Hz, e.g. --ranges 0.6:1.0")
-    bound = kw["bound"] if kw["bound"] is not None else default_bound
-    for flag, value in (("--bound", bound), ("--level", kw["level"])):
-        if value is not None and not (value > 0 and value < float("inf")):
-            raise InputError(f"{flag} {value!r} must be a positive number")
-    if not (0.0 < kw["coverage_level"] < 1.0):
-        raise InputError(
-            f"--coverage-level {kw['coverage_level']!r} must be strictly between 0 and 1 "
-            "(e.g. 0.95)"
-        )
-    if kw["bootstrap"] is not None and kw["bootstrap"] < 0:
-        raise InputError(f"--bootstrap {kw['bootstrap']} must be >= 0 (0 leaves it out)")
-    return UncertaintySettings(
-        ranges=tuple(ranges) if ranges else None,
-        bound=bound,
-        level=kw["level"],
-        weighting=kw["weighting"] or DEFAULT_WEIGHTING,
-        estimator=kw["estimator"],
-        segment_length=kw["segment_length"],
-        input_floor=DEFAULT_INPUT_FLOOR if kw["input_floor"] is None else kw["input_floor"],
-        bound_kind=kw["bound_kind"],
-        bound_coverage=kw["bound_coverage"],
-        weight_order=kw["weight_order"],
-        bootstrap=DEFAULT_BOOTSTRAP if kw["bootstrap"] is None else kw["bootstrap"],
-        bootstrap_seed=kw["bootstrap_seed"],
-        resampling=kw["resampling"],
-        block_length=kw["block_length"],
-        coverage_level=kw["coverage_level"],
-        calibration=kw["calibration"],
-        inner_bootstrap=kw["inner_bootstrap"],
-        calibration_draws=kw["calibration_draws"],
-    )
+    values["ranges"] = tuple(ranges) if ranges else None
+    if values["bound"] is None:
+        values["bound"] = default_bound
+    if values["bootstrap"] is not None and values["bootstrap"] < 0:
+        raise InputError(f"--bootstrap {values['bootstrap']} must be >= 0 (0 leaves it out)")
+    return UncertaintySettings(**values, jobs=kw.get("jobs"))
 
 
-def _identify_settings(kw: dict[str, Any], num_degree: int | None = None) -> Any:
-    from .pipeline import IdentifySettings
-
-    return IdentifySettings(
-        order=kw["order"],
-        num_degree=kw["num_degree"] if kw["num_degree"] is not None else num_degree,
-        observer_order=kw["observer_order"],
-        hankel_rows=kw["hankel_rows"],
-        hankel_cols=kw["hankel_cols"],
-    )
+def _data_settings(kw: dict[str, Any]) -> DataSettings:
+    values = _fields_of(DataSettings, kw)
+    for key in ("inputs", "outputs"):
+        values[key] = tuple(values[key])
+    return DataSettings(**values)
 
 
-def _data_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    f = click.option("--time", "time_col", default=None, help="Time column/variable (default t).")(
-        f
-    )
-    f = click.option(
-        "--output", "outputs", multiple=True, help="Output channel(s), as --input. Default: y."
-    )(f)
-    f = click.option(
-        "--input",
-        "inputs",
-        multiple=True,
-        help="Input channel(s): CSV column name, or VAR / VAR:COL for .npz/.mat "
-        "(1-based columns). Repeat or separate by commas. Default: u.",
-    )(f)
-    f = click.option("--dt", type=float, default=None, help="Sampling period in seconds.")(f)
-    f = click.argument("data_file", metavar="DATA", type=click.Path(path_type=Path))(f)
-    return f
-
-
-def _load(kw: dict[str, Any]) -> Any:
-    from .data import load_data
-
-    return load_data(
-        kw["data_file"],
-        inputs=list(kw["inputs"]) or None,
-        outputs=list(kw["outputs"]) or None,
-        dt=kw["dt"],
-        time=kw["time_col"],
-    )
-
-
-def _start(kw: dict[str, Any], *inputs: Any) -> tuple[_Say, Any]:
+def _start(kw: dict[str, Any], *inputs: Any) -> tuple[_Say, Any, Any]:
     """Claim the output folder before any work (checked and locked until the command ends);
     the terminal and the timer.
 
@@ -453,45 +252,13 @@ def _start(kw: dict[str, Any], *inputs: Any) -> tuple[_Say, Any]:
     config = ctx.meta.get(_CONFIG_KEY)
     files = [f for f in (*inputs, config) if f is not None]
     folder = ctx.with_resource(claim_output_dir(kw["out"], kw["force"], files))
-    ctx.meta[_OUT_KEY] = folder
     if isinstance(ctx.obj, dict):
         ctx.obj["out"] = folder  # main() says whether an interrupted run had written it
     say = _Say(kw["quiet"])
-    return say, StageTimer(on_stage=say.stage)
+    return say, StageTimer(on_stage=say.stage), folder
 
 
-_OUT_KEY = "intervalsysid.out"
 _CONFIG_KEY = "intervalsysid.config"
-
-
-def _write_outputs(
-    kw: dict[str, Any],
-    timer: Any,
-    command: str,
-    record: dict[str, Any],
-    resolved: dict[str, Any],
-    write_more: Callable[[Path, dict[str, Any]], None] | None = None,
-) -> None:
-    """Everything goes into a temporary folder that replaces ``--out`` only on success.
-
-    ``write_more(folder, record)`` writes what else the command produces (figures, the
-    report) from the final record.
-    """
-    from .outputs import write_json
-
-    ctx = click.get_current_context()
-    with timer.stage("write outputs"), ctx.meta[_OUT_KEY].writing(command) as tmp:
-        used = _write_settings(tmp, ctx, command, resolved)
-        final = _with_settings_used(record, used)
-        if write_more is not None:
-            write_more(tmp, final)
-        write_json(tmp / "result.json", final)
-
-
-def _data_provenance(kw: dict[str, Any]) -> dict[str, Any]:
-    from .record import provenance_record
-
-    return provenance_record({"data_path": str(Path(kw["data_file"]).resolve())})
 
 
 @cli.group()
@@ -500,23 +267,8 @@ def demo() -> None:
 
 
 @demo.command("minimast")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the data.")
-@click.option("--samples", type=int, default=2000, show_default=True, help="Samples N.")
-@click.option(
-    "--process-noise",
-    type=float,
-    default=None,
-    help="Std of the process noise on each state (default 1e-5).",
-)
-@click.option(
-    "--measurement-noise",
-    type=float,
-    default=None,
-    help="Std of the output measurement noise (default 1e-8).",
-)
-@click.option("--order", type=int, default=6, show_default=True, help="Model order m.")
-@_model_options
-@_uncertainty_options
+@_settings_options(BenchmarkSettings, IdentifySettings, UncertaintySettings, defaults={"order": 6})
+@_jobs_option
 @_out_options
 @_config_option
 @_common
@@ -525,122 +277,67 @@ def demo_minimast_cmd(**kw: Any) -> None:
 
     Writes DIR/data.csv and DIR/result.json.  The bound defaults to the paper's 5e-8.
     """
-    from .data import write_csv
-    from .examples import minimast
-    from .pipeline import check_run_memory, quantify, true_response_check
-    from .record import ARRAYS_FILE, benchmark_record, provenance_record, quantify_record
+    from .examples.demo import minimast_demo, paper_bound
+    from .run_folder import RunSettings, figure_count, write_run
 
-    say, timer = _start(kw)
-    if kw["samples"] < 2:
-        raise InputError(f"--samples {kw['samples']} is too small: the demo needs N >= 2")
-    pn = minimast.PROCESS_NOISE_STD if kw["process_noise"] is None else kw["process_noise"]
-    mn = (
-        minimast.MEASUREMENT_NOISE_STD
-        if kw["measurement_noise"] is None
-        else kw["measurement_noise"]
-    )
-    if not (pn >= 0 and mn >= 0):
-        raise InputError("noise levels must be >= 0: pass --process-noise/--measurement-noise")
-    minimast.check_request(kw["seed"], kw["samples"])
-    check_run_memory(kw["samples"])
+    say, timer, folder = _start(kw)
+    bench = BenchmarkSettings(**_fields_of(BenchmarkSettings, kw))
     ident = _identify_settings(kw, num_degree=kw["order"] - 1)
-    unc = _uncertainty_settings(
-        kw, default_bound=minimast.paper_tables()["nonparametric_bound_constant"]
-    )
-    with timer.stage("data (Mini-Mast benchmark)"):
-        rec = minimast.generate(
-            seed=kw["seed"],
-            samples=kw["samples"],
-            process_noise_std=pn,
-            measurement_noise_std=mn,
-        )
-    result = quantify(rec.data, ident, unc, timer)
-    actual = minimast.actual_system()
-    g_actual = actual.frequency_response(result.spectrum.frequency_hz)
-    bench = {
-        "name": "minimast",
-        "seed": kw["seed"],
-        "process_noise_std": pn,
-        "measurement_noise_std": mn,
-        **benchmark_record(result.nominal, actual.num, actual.den, actual.poles, result),
-        "true_response_check": true_response_check(result, g_actual),
-    }
-    arrays: dict[str, Any] = {}
-    record = quantify_record(
-        result,
-        "demo minimast",
-        extra={"benchmark": bench, "provenance": provenance_record()},
-        arrays=arrays,
-    )
-    extras = {
-        "actual_response": g_actual,
-        "noise": (rec.noise_free_output, rec.process_noise_output, rec.measurement_noise),
-    }
-
-    def write_more(tmp: Path, final: dict[str, Any]) -> None:
-        write_csv(tmp / "data.csv", rec.data)
-        if arrays:
-            np.savez_compressed(tmp / ARRAYS_FILE, **arrays)
-        say.figures(tmp, result, final, extras)
-
-    resolved = {**_resolved(result), "process_noise": pn, "measurement_noise": mn}
-    _write_outputs(kw, timer, "demo minimast", record, resolved, write_more)
-    say.summary(result.identified, kw["out"], quantified=result, benchmark=bench)
+    unc = _uncertainty_settings(kw, default_bound=paper_bound())
+    with say.bars() as bars:
+        run = minimast_demo(bench, ident, unc, timer, progress=bars.step)
+        settings = RunSettings(ident, unc, benchmark=run.settings, auto_ranges=kw["auto_ranges"])
+        with timer.stage("write outputs"):
+            bars.start("figures", figure_count(run.result, run))
+            write_run(folder, run.result, settings, run, progress=bars.figure, jobs=kw["jobs"])
+    say.summary(run.result.identified, kw["out"], quantified=run.result, benchmark=run.benchmark)
     say.timings(timer, kw["timings"])
 
 
 @cli.command("identify")
-@_data_options
-@click.option("--order", type=int, required=True, help="Model order m.")
-@_model_options
+@_settings_options(DataSettings, IdentifySettings, required=("order",))
 @_out_options
 @_config_option
 @_common
 def identify_cmd(**kw: Any) -> None:
     """Identify the nominal model of a record (OKID/ERA) and write DIR/result.json."""
     from .pipeline import identify
-    from .record import identify_record
+    from .run_folder import RunSettings, write_run
 
-    say, timer = _start(kw, kw["data_file"])
+    say, timer, folder = _start(kw, kw["data_file"])
+    settings = RunSettings(_identify_settings(kw), data=_data_settings(kw))
     with timer.stage("load data"):
-        data = _load(kw)
-    result = identify(data, _identify_settings(kw), timer)
-    record = identify_record(result, "identify", extra={"provenance": _data_provenance(kw)})
-    _write_outputs(kw, timer, "identify", record, _resolved(result))
+        data = settings.data.load()  # type: ignore[union-attr]
+    result = identify(data, settings.identify, timer)
+    with timer.stage("write outputs"):
+        write_run(folder, result, settings)
     say.summary(result, kw["out"])
     say.timings(timer, kw["timings"])
 
 
 @cli.command("run")
-@_data_options
-@click.option("--order", type=int, required=True, help="Model order m.")
-@_model_options
-@_uncertainty_options
+@_settings_options(DataSettings, IdentifySettings, UncertaintySettings, required=("order",))
+@_jobs_option
 @_out_options
 @_config_option
 @_common
 def run_cmd(**kw: Any) -> None:
     """The whole method on a record: nominal model, error spectrum, interval families."""
     from .pipeline import quantify
-    from .record import ARRAYS_FILE, quantify_record
+    from .run_folder import RunSettings, figure_count, write_run
 
-    say, timer = _start(kw, kw["data_file"])
+    say, timer, folder = _start(kw, kw["data_file"])
     unc = _uncertainty_settings(kw)
-    ident = _identify_settings(kw)
-    with timer.stage("load data"):
-        data = _load(kw)
-    result = quantify(data, ident, unc, timer)
-    arrays: dict[str, Any] = {}
-    record = quantify_record(
-        result, "run", extra={"provenance": _data_provenance(kw)}, arrays=arrays
+    settings = RunSettings(
+        _identify_settings(kw), unc, data=_data_settings(kw), auto_ranges=kw["auto_ranges"]
     )
-
-    def write_more(tmp: Path, final: dict[str, Any]) -> None:
-        if arrays:
-            np.savez_compressed(tmp / ARRAYS_FILE, **arrays)
-        say.figures(tmp, result, final, None)
-
-    _write_outputs(kw, timer, "run", record, _resolved(result), write_more)
+    with timer.stage("load data"):
+        data = settings.data.load()  # type: ignore[union-attr]
+    with say.bars() as bars:
+        result = quantify(data, settings.identify, unc, timer, progress=bars.step)
+        with timer.stage("write outputs"):
+            bars.start("figures", figure_count(result))
+            write_run(folder, result, settings, progress=bars.figure, jobs=kw["jobs"])
     say.summary(result.identified, kw["out"], quantified=result)
     say.timings(timer, kw["timings"])
 
@@ -671,13 +368,12 @@ def run_cmd(**kw: Any) -> None:
 @_common
 def analyze_cmd(**kw: Any) -> None:
     """Envelopes, root clusters and robust stability of an interval family."""
+    from .family_io import load_families, parse_frequency_grid
     from .interval import analyze_family, load_controller
-    from .outputs import safe_stem, write_json
-    from .pipeline import check_analysis_memory, load_families, parse_frequency_grid
-    from .record import provenance_record
-    from .report.figures import save_figure
+    from .resources import check_analysis_memory
+    from .run_folder import write_analysis
 
-    say, timer = _start(kw, kw["family_file"], kw["controller"])
+    say, timer, folder = _start(kw, kw["family_file"], kw["controller"])
     with timer.stage("load family"):
         families = load_families(kw["family_file"], kw["family_name"])
         controller = load_controller(kw["controller"]) if kw["controller"] else None
@@ -698,37 +394,8 @@ def analyze_cmd(**kw: Any) -> None:
     for name, fam in families.items():
         with timer.stage(f"analysis of {name}"):
             results[name] = analyze_family(fam, controller, grids[name])
-    single = len(results) == 1
-    # Family names come from a file: they name figures only through a sanitised stem.
-    stems: dict[str, str] = {}
-    for name in results:
-        stems[name] = "" if single else safe_stem(name, stems.values()) + "_"
-    record: dict[str, Any] = {"schema": "intervalsysid.analysis/1"}
-    if controller is not None:
-        record["controller"] = controller.to_dict()
-    if single:
-        ((name, res),) = results.items()
-        record["family"] = name
-        record.update(res.to_dict())
-        record["figures"] = ["envelope", "root_clusters"]
-    else:
-        record["families"] = {
-            name: {
-                **res.to_dict(),
-                "figures": [f"{stems[name]}envelope", f"{stems[name]}root_clusters"],
-            }
-            for name, res in results.items()
-        }
-    record["provenance"] = provenance_record(
-        {"family_path": str(Path(kw["family_file"]).resolve())}
-    )
-    ctx = click.get_current_context()
-    with timer.stage("write outputs"), ctx.meta[_OUT_KEY].writing("analyze") as tmp:
-        write_json(tmp / "analysis.json", record)
-        for name, res in results.items():
-            title = _printable(name)
-            save_figure(res.plot_envelope(title=title), tmp / f"{stems[name]}envelope")
-            save_figure(res.plot_root_clusters(), tmp / f"{stems[name]}root_clusters")
+    with timer.stage("write outputs"):
+        write_analysis(folder, results, kw["family_file"], controller)
     say.analysis(results, kw["out"], controller is not None)
     say.timings(timer, kw["timings"])
 
@@ -738,17 +405,40 @@ def _g(x: float | None) -> str:
     return "inf" if x is None else f"{x:.4g}"
 
 
-def _printable(text: str) -> str:
-    """``text`` with control characters written as escapes (``\\n``, ``\\x1b``): a name read
-    from a file can neither break a line nor send a terminal control sequence."""
-    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
-
-
 def _plain(value: Any) -> str:
-    """``value`` as literal text in a rich string: a name like ``y[/]`` is not markup."""
+    """``value`` as literal text in a rich string: a name like ``y[/]`` is not markup, and
+    control characters are shown as escapes."""
     from rich.markup import escape
 
-    return escape(_printable(str(value)))
+    from .run_folder import printable
+
+    return escape(printable(str(value)))
+
+
+class _Bars:
+    """Progress bars of the long stages (the bootstrap, the analysis, the figures)."""
+
+    def __init__(self, progress: Any) -> None:
+        self.progress = progress
+        self.tasks: dict[str, Any] = {}
+
+    def start(self, stage: str, total: int) -> None:
+        if self.progress is not None and stage not in self.tasks:
+            self.tasks[stage] = self.progress.add_task(stage, total=total)
+            self.progress.refresh()
+
+    def step(self, stage: str, done: int, total: int) -> None:
+        """``progress(stage, done, total)`` of :func:`~intervalsysid.pipeline.quantify`."""
+        if self.progress is None:
+            return
+        self.start(stage, total)
+        self.progress.update(self.tasks[stage], completed=done, refresh=True)
+
+    def figure(self, name: str) -> None:
+        if self.progress is not None and "figures" in self.tasks:
+            self.progress.update(
+                self.tasks["figures"], advance=1, description=f"figures ({name})", refresh=True
+            )
 
 
 class _Say:
@@ -817,13 +507,13 @@ class _Say:
             f"\n[bold]Parametric uncertainty[/bold]: {sel.n_points} points above "
             f"|g_e| > {sel.level:.3g} ({sel.method}): {ranges}"
         )
-        pts = q.realisations
+        pts = q.realizations
         c.print(
             f"Realisations ({q.settings.weighting} weighting): {pts.n_points} models, "
             f"exact fit to {pts.fit_error.max():.1e}, |dg_perp|/|g_e| median "
             f"{np.median(pts.perp_ratio):.3f}, R(nominal) = p0 to {q.nominal_refit_error:.1e}"
         )
-        sv = q.families["discrete_structure2"].den_singular_values
+        sv = q.structures.singular_values["discrete_structure2"][1]
         c.print("Structure 2 singular values of Delta_d: " + " ".join(f"{v:.2e}" for v in sv))
         if benchmark and "membership" in benchmark:
             inside = ", ".join(
@@ -832,34 +522,27 @@ class _Say:
             )
             c.print(f"Actual model vs families: {inside}")
 
-    def figures(self, tmp: Path, result: Any, record: dict[str, Any], extras: Any) -> None:
-        """Write the figures with a progress bar, then report.html (which embeds them)."""
-        from rich.progress import BarColumn, Progress, TextColumn
+    @contextmanager
+    def bars(self) -> Iterator[_Bars]:
+        """Progress bars for the stages that take seconds; none with ``--quiet``.
 
-        from .report import export_mat, write_report, write_run_figures
+        The bars refresh when a stage reports progress, not from a thread of their own: a
+        process with one thread may fork its workers (``intervalsysid.parallel``).
+        """
+        if self.quiet:
+            yield _Bars(None)
+            return
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
         with Progress(
-            TextColumn("  figures"),
+            TextColumn("  {task.description}"),
             BarColumn(),
-            TextColumn("{task.description}"),
+            MofNCompleteColumn(),
             console=self.console,
             transient=True,
-            disable=self.quiet,
-        ) as bar:
-            n_jobs = 1 + (extras is not None) + len(result.analysis)
-            task = bar.add_task("", total=int(n_jobs))
-
-            def step(name: str) -> None:
-                bar.update(task, advance=1, description=name)
-
-            self._figures = write_run_figures(tmp, result, extras, progress=step)
-        study = None
-        if extras is not None:  # the benchmark: show the published coverage study
-            from .examples.minimast import coverage_study
-
-            study = coverage_study()
-        write_report(tmp / "report.html", record, self._figures, study)
-        export_mat(tmp / "model.mat", result)
+            auto_refresh=False,
+        ) as progress:
+            yield _Bars(progress)
 
     def analysis(self, results: dict[str, Any], out: Path, closed_loop: bool) -> None:
         if self.quiet:
@@ -984,7 +667,14 @@ def _interrupted(state: dict[str, Any], what: str) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``intervalsysid`` command; returns the exit status."""
+    """Entry point of the ``intervalsysid`` command; returns the exit status.
+
+    Examples
+    --------
+    >>> main(["--version"])
+    intervalsysid, version 0.1.0
+    0
+    """
     args = list(sys.argv[1:] if argv is None else argv)
     debug = _debug_requested(args)
     _matplotlib_config_dir()

@@ -258,6 +258,15 @@ def load_data(
     InputError
         Missing or unreadable file, unknown column/variable, non-numeric cell, non-uniform
         or non-increasing time, missing ``dt``, and everything :class:`IOData` checks.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "d.csv"
+    >>> _ = f.write_text("t,u,y\\n0,1,0\\n0.1,-1,0.5\\n0.2,1,0.2\\n")
+    >>> d = load_data(f)
+    >>> d.samples, d.dt, d.input_names
+    (3, 0.1, ('u',))
     """
     p = check_input_file(path, "data file")
     in_specs = parse_specs(inputs) or ["u"]

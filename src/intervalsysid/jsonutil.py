@@ -72,7 +72,13 @@ def float_or_none(x: Any) -> float | None:
 
 
 def float_list(values: ArrayLike) -> list[float | None]:
-    """A 1-D array as a list of finite floats or None."""
+    """A 1-D array as a list of finite floats or None.
+
+    Examples
+    --------
+    >>> float_list(np.array([[1.5, np.nan]]))
+    [1.5, None]
+    """
     return [float_or_none(v) for v in np.asarray(values, dtype=float).ravel()]
 
 
@@ -91,7 +97,13 @@ def complex_pair(z: Any) -> list[float | None] | None:
 
 
 def complex_list(values: ArrayLike) -> list[list[float | None] | None]:
-    """A 1-D complex array as a list of ``[re, im]`` pairs."""
+    """A 1-D complex array as a list of ``[re, im]`` pairs.
+
+    Examples
+    --------
+    >>> complex_list([1 + 2j, 3])
+    [[1.0, 2.0], [3.0, 0.0]]
+    """
     return [complex_pair(z) for z in np.asarray(values, dtype=complex).ravel()]
 
 

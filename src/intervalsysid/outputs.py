@@ -636,7 +636,18 @@ def write_json(path: str | os.PathLike[str], record: Any) -> None:
 
 
 def dumps_json(obj: Any, indent: int = 0) -> str:
-    """The text :func:`write_json` writes."""
+    """The text :func:`write_json` writes.
+
+    Examples
+    --------
+    >>> print(dumps_json({"a": [1, 2], "b": {"c": None}}))
+    {
+      "a": [1, 2],
+      "b": {
+        "c": null
+      }
+    }
+    """
     pad = "  " * (indent + 1)
     end = "  " * indent
     if isinstance(obj, dict):

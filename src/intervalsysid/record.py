@@ -17,14 +17,15 @@ import numpy as np
 
 from . import __version__
 from .data import IOData
+from .families.structures import parameter_coordinates, parameter_membership
 from .identify.era import Mode
 from .identify.nominal import NominalModel
 from .jsonutil import complex_pair, jsonable
 from .jsonutil import float_or_none as _num
 
 if TYPE_CHECKING:
-    from .families.structures import ParameterFamily
-    from .pipeline import IdentifyResult, QuantifyResult
+    from .interval import AffineFamily
+    from .results import IdentifyResult, QuantifyResult
 
 __all__ = [
     "ARRAYS_FILE",
@@ -229,12 +230,12 @@ def quantify_record(
         "frequency_hz": jsonable(sel.frequency_hz),
         "notes": list(sel.notes),
     }
-    pts = result.realisations
+    pts = result.realizations
     out["realizations"] = {
         "weighting": result.settings.weighting,
         "method": pts.method,
-        "condition": result.realisation_condition,
-        "nominal_refit_error": result.nominal_refit_error,
+        "condition": pts.condition,
+        "nominal_refit_error": pts.nominal_refit_error,
         "n_points": pts.n_points,
         "index": jsonable(pts.indices),
         "frequency_hz": jsonable(pts.frequency_hz),
@@ -250,13 +251,13 @@ def quantify_record(
         "skipped": jsonable(pts.skipped),
     }
     out["families"] = {name: fam.to_dict() for name, fam in result.families.items()}
-    d2 = result.families["discrete_structure2"]
-    c2 = result.families["continuous_structure2"]
+    d2n, d2d = result.structures.singular_values["discrete_structure2"]
+    c2n, c2d = result.structures.singular_values["continuous_structure2"]
     out["structure2_singular_values"] = {
-        "den": jsonable(d2.den_singular_values),
-        "num": jsonable(d2.num_singular_values),
-        "continuous_den": jsonable(c2.den_singular_values),
-        "continuous_num": jsonable(c2.num_singular_values),
+        "den": jsonable(d2d),
+        "num": jsonable(d2n),
+        "continuous_den": jsonable(c2d),
+        "continuous_num": jsonable(c2n),
     }
     out["structure3"] = jsonable(result.structure3)
     out["calibration"] = (
@@ -298,21 +299,21 @@ def quantify_record(
     out["envelope_check"] = jsonable(result.envelope_check)
     from .families.continuous import frequency_scales
 
-    den_s0 = result.families["continuous_structure1"].den0
+    num_s0, den_s0 = result.structures.continuous_nominal
     out["continuous_nominal"] = {
         "frequency_scale_rad_s": frequency_scales(den_s0, den_s0.size)[0],
         "parameters": jsonable(result.p_s0),
-        "num": jsonable(result.families["continuous_structure1"].num0),
-        "den": jsonable(result.families["continuous_structure1"].den0),
+        "num": jsonable(num_s0),
+        "den": jsonable(den_s0),
     }
     if extra:
         out.update(extra)
     return out
 
 
-def _membership(fam: ParameterFamily, p: np.ndarray) -> dict[str, Any]:
-    a, b = fam.coordinates(p)
-    a_in, b_in = fam.membership(p)
+def _membership(fam: AffineFamily, p: np.ndarray) -> dict[str, Any]:
+    a, b = parameter_coordinates(fam, p)
+    a_in, b_in = parameter_membership(fam, p)
     return {
         "inside": bool(np.all(a_in) and np.all(b_in)),
         "denominator_inside": jsonable(b_in),
@@ -368,8 +369,8 @@ def benchmark_record(
         for name, fam in fams.items()
     }
     s1 = fams["discrete_structure1"]
-    lo = np.concatenate([s1.den_lower, s1.num_lower])
-    hi = np.concatenate([s1.den_upper, s1.num_upper])
+    lo = np.concatenate([s1.denominator.lower, s1.numerator.lower])
+    hi = np.concatenate([s1.denominator.upper, s1.numerator.upper])
     err = np.abs(p_true - p0)
     with np.errstate(divide="ignore"):
         ratio = (hi - lo) / err
@@ -381,20 +382,18 @@ def benchmark_record(
         "interval_length_over_error": jsonable(ratio),
     }
     s2 = fams["discrete_structure2"]
+    num_sv, den_sv = result.structures.singular_values["discrete_structure2"]
     rec["table2"] = {
-        "svd_of_Delta_d": jsonable(s2.den_singular_values),
+        "svd_of_Delta_d": jsonable(den_sv),
         "structure1_denominator_interval_lengths": jsonable(
-            np.sort(s1.den_upper - s1.den_lower)[::-1]
+            np.sort(s1.denominator.upper - s1.denominator.lower)[::-1]
         ),
     }
-    a_true, b_true = s2.coordinates(p_true)
+    a_true, b_true = parameter_coordinates(s2, p_true)
+    den, num = s2.denominator, s2.numerator
     rec["table3"] = {
         "columns": ["lower", "upper", "true coordinate", "singular value"],
-        "denominator": jsonable(
-            np.column_stack([s2.den_lower, s2.den_upper, b_true, s2.den_singular_values])
-        ),
-        "numerator": jsonable(
-            np.column_stack([s2.num_lower, s2.num_upper, a_true, s2.num_singular_values])
-        ),
+        "denominator": jsonable(np.column_stack([den.lower, den.upper, b_true, den_sv])),
+        "numerator": jsonable(np.column_stack([num.lower, num.upper, a_true, num_sv])),
     }
     return rec

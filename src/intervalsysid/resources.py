@@ -11,14 +11,24 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from .errors import InputError
 
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .interval import AffineFamily
+
 __all__ = [
+    "ANALYSIS_BYTES_PER_FREQUENCY",
     "IDENTIFY_BYTES_PER_SAMPLE",
     "RUN_BYTES_PER_SAMPLE",
     "available_memory",
+    "check_analysis_memory",
     "check_memory",
+    "check_run_memory",
     "format_bytes",
 ]
 
@@ -48,7 +58,13 @@ def _limit_from_environment() -> int | None:
 
 
 def available_memory() -> int | None:
-    """Bytes of memory this process may still take (None when the platform does not say)."""
+    """Bytes of memory this process may still take (None when the platform does not say).
+
+    Examples
+    --------
+    >>> available_memory() is None or available_memory() > 0
+    True
+    """
     avail: int | None = None
     try:
         with open("/proc/meminfo", encoding="ascii") as fh:
@@ -96,3 +112,46 @@ def check_memory(needed: float, what: str, fix: str) -> None:
             f"{what} needs about {format_bytes(needed)} of memory, more than the "
             f"{format_bytes(avail)} available: {fix}"
         )
+
+
+ANALYSIS_BYTES_PER_FREQUENCY = 1000
+"""Peak memory of an analysis per frequency of its grid (1.1 GB measured at 1e6)."""
+
+
+def check_run_memory(samples: int, per_sample: int = RUN_BYTES_PER_SAMPLE) -> None:
+    """Refuse a record whose run would need more memory than this machine has free.
+
+    Examples
+    --------
+    >>> check_run_memory(2000)  # the Mini-Mast benchmark fits anywhere
+    """
+    check_memory(
+        BASE_BYTES + per_sample * samples,
+        f"a run on {samples} samples",
+        "shorten the record (e.g. decimate it, or analyse a segment), or use a machine with "
+        "more memory",
+    )
+
+
+def check_analysis_memory(
+    families: Mapping[str, AffineFamily], grids: Mapping[str, np.ndarray | None]
+) -> None:
+    """Refuse analyses whose envelopes would not fit in the memory available.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> check_analysis_memory({"a": minimast_standin()}, {"a": None})  # a default grid fits
+    """
+    from .interval import default_frequency_grid
+
+    points = sum(
+        (default_frequency_grid(fam).size if grids.get(name) is None else grids[name].size)
+        for name, fam in families.items()
+    )
+    check_memory(
+        BASE_BYTES + ANALYSIS_BYTES_PER_FREQUENCY * points,
+        f"analysing {len(families)} famil{'y' if len(families) == 1 else 'ies'} on {points} "
+        "frequencies in all",
+        "give fewer frequencies (--freq-hz LO:HI:N) or one family (--family)",
+    )

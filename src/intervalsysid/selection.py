@@ -53,7 +53,7 @@ class FrequencyRange:
     mode_frequency_hz: float | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Selection:
     """The chosen frequency points ``z_{i_gamma}``, ascending, and how they were chosen.
 
@@ -82,6 +82,24 @@ class Selection:
     def n_points(self) -> int:
         """``N_p``."""
         return int(self.indices.size)
+
+    @property
+    def warnings(self) -> list[str]:
+        """What the choice left out (the notes)."""
+        return list(self.notes)
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        ranges = ", ".join(
+            f"{r.lo_hz:.3f}-{r.hi_hz:.3f} Hz ({r.indices.size})" for r in self.ranges
+        )
+        return (
+            f"{self.n_points} points above |g_e| > {self.level:.3g} ({self.method})\n"
+            f"ranges: {ranges or 'none'}"
+        )
+
+    def __repr__(self) -> str:
+        return f"<Selection: {self.summary().splitlines()[0]}>"
 
 
 def parse_ranges(text: str | Sequence[str] | None) -> list[tuple[float, float]]:
@@ -176,6 +194,14 @@ def choose_frequencies(
     InputError
         A range outside ``(0, Nyquist]`` or inverted, a range with no point above the
         level, an automatic choice that finds nothing, a level that is not positive.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> sel = choose_frequencies(res.spectrum, 5e-8, ranges=[(0.6, 1.0)])
+    >>> sel.method, bool(np.all((sel.frequency_hz >= 0.6) & (sel.frequency_hz <= 1.0)))
+    ('ranges', True)
     """
     lv = _check_level(level)
     f = spectrum.frequency_hz
@@ -240,7 +266,16 @@ def auto_ranges(
     max_halfwidths: float = 20.0,
     min_bins: int = 3,
 ) -> tuple[list[FrequencyRange], list[str]]:
-    """The automatic ranges around each lightly damped mode (see the module docstring)."""
+    """The automatic ranges around each lightly damped mode (see the module docstring).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> ranges, notes = auto_ranges(res.spectrum, 5e-8, res.nominal.modes)
+    >>> [round(r.mode_frequency_hz, 2) for r in ranges]
+    [0.8, 4.36, 6.16]
+    """
     f = spectrum.frequency_hz
     df = spectrum.resolution_hz
     mag = np.where(spectrum.valid, np.abs(spectrum.g_e), 0.0)

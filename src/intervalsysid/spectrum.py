@@ -37,7 +37,7 @@ DEFAULT_INPUT_FLOOR = 1e-6
 _UNIT_CIRCLE_MARGIN = 1e-9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ErrorSpectrum:
     """The estimated spectra on a frequency grid (SISO).
 
@@ -88,6 +88,28 @@ class ErrorSpectrum:
     @property
     def resolution_hz(self) -> float:
         return float(self.frequency_hz[1] - self.frequency_hz[0])
+
+    @property
+    def warnings(self) -> list[str]:
+        """What a user must know about the spectrum."""
+        if self.flagged.size:
+            return [
+                f"{self.flagged.size} frequencies carry no input energy and were left out of g_e"
+            ]
+        return []
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        ge = np.abs(self.g_e[self.valid])
+        return (
+            f"model-error spectrum ({self.estimator}) on {self.frequency_hz.size} frequencies "
+            f"to {self.nyquist_hz:g} Hz, resolution {self.resolution_hz:.3g} Hz\n"
+            f"median |g_e| {np.median(ge) if ge.size else float('nan'):.3g}, "
+            f"{self.flagged.size} frequencies without input energy"
+        )
+
+    def __repr__(self) -> str:
+        return f"<ErrorSpectrum: {self.summary().splitlines()[0]}>"
 
 
 def error_spectrum(

@@ -364,7 +364,7 @@ def test_margin_certified_up_to_the_numerical_limit(monkeypatch):
     import math
 
     import intervalsysid.interval._scaling as scaling
-    import intervalsysid.interval.stability as stability
+    import intervalsysid.interval.stability.margin as margin
 
     from .helpers import interval_polynomial
 
@@ -372,7 +372,7 @@ def test_margin_certified_up_to_the_numerical_limit(monkeypatch):
         [0.45, 1.95, 2.95, 5.95, 3.95, 3.95, 1.0], [0.55, 2.05, 3.05, 6.05, 4.05, 4.05, 1.0]
     )
     full = stability_margin(p, "s")
-    monkeypatch.setattr(stability, "TERM_LIMIT", 5.9e5)
+    monkeypatch.setattr(margin, "TERM_LIMIT", 5.9e5)
     monkeypatch.setattr(scaling, "_LOG_LIMIT", math.log(5.9e5))
     m = stability_margin(p, "s")
     assert m.reason == "numeric-limit"

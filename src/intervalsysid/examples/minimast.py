@@ -270,6 +270,12 @@ def generate(
     Returns
     -------
     MiniMastData
+
+    Examples
+    --------
+    >>> rec = generate(seed=1, samples=500)
+    >>> rec.data.samples, rec.data.dt, rec.noise_free_output.shape
+    (500, 0.02, (500, 1))
     """
     if samples < 2:
         raise ValueError("samples must be at least 2")

@@ -1,4 +1,4 @@
-"""The nonparametric bound ``Delta G`` for the error the families do not cover (ALG. s. 6).
+"""The nonparametric bound ``Delta G`` for the rest of the error (docs/method.md, section 7).
 
 The model error ``g_e`` at the frequencies outside the parametric ranges (and with input
 energy) is treated as nonparametric.  Two kinds of bound:
@@ -50,7 +50,7 @@ DEFAULT_COVERAGE = 0.95
 _RADIUS = 0.995
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class NonparametricBound:
     """A bound ``|Delta G(f)|`` and how well it covers ``|g_e|`` where it must.
 
@@ -100,6 +100,31 @@ class NonparametricBound:
         z = np.exp(2j * np.pi * f * self.dt)
         return np.abs(np.polyval(self.num, z) / np.polyval(self.den, z))
 
+    @property
+    def warnings(self) -> list[str]:
+        """What a user must know about the bound."""
+        if self.covered_fraction < 0.5:
+            return [
+                f"the nonparametric bound covers |g_e| at only "
+                f"{100 * self.covered_fraction:.0f} % of the frequencies outside the "
+                "parametric ranges"
+            ]
+        return []
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        what = (
+            f"|Delta G| = {self.value:.3g}" if self.kind == "constant" else "a fitted weight W(z)"
+        )
+        return (
+            f"nonparametric bound: {what}, covering |g_e| at "
+            f"{100 * self.covered_fraction:.1f} % of {self.must_cover_hz.size} frequencies\n"
+            f"rule: {self.rule}"
+        )
+
+    def __repr__(self) -> str:
+        return f"<NonparametricBound: {self.summary().splitlines()[0]}>"
+
     def to_dict(self) -> dict[str, Any]:
         """The ``nonparametric`` entry of ``result.json``."""
         return {
@@ -129,7 +154,16 @@ class NonparametricBound:
 
 
 def nonparametric_mask(spectrum: ErrorSpectrum, selection: Selection) -> NDArray[np.bool_]:
-    """The frequencies the bound must cover: valid, above 0 Hz, outside every range."""
+    """The frequencies the bound must cover: valid, above 0 Hz, outside every range.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> mask = nonparametric_mask(res.spectrum, res.selection)
+    >>> bool(mask[res.selection.indices].any()), int(mask.sum()) > 900
+    (False, True)
+    """
     f = spectrum.frequency_hz
     outside = np.ones(f.size, dtype=bool)
     for r in selection.ranges:
@@ -160,6 +194,14 @@ def constant_bound(
     ------
     InputError
         When no frequency is left to bound, or a given value covers none of them.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> b = constant_bound(res.spectrum, res.selection, coverage=0.95)
+    >>> b.kind, bool(b.covered_fraction >= 0.95)
+    ('constant', True)
     """
     mask = nonparametric_mask(spectrum, selection)
     f = spectrum.frequency_hz[mask]
@@ -238,6 +280,14 @@ def fit_weight(
     ------
     InputError
         No frequency to bound, an order outside 1..8, or a fit that fails.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> w = fit_weight(res.spectrum, res.selection, order=2)
+    >>> w.kind, len(w.den), bool(np.all(np.abs(np.roots(w.den)) < 1))
+    ('weight', 3, True)
     """
     cov = _check_coverage(coverage)
     n = int(order)
@@ -319,7 +369,15 @@ def design_bound(
     coverage: float = DEFAULT_COVERAGE,
     order: int = 2,
 ) -> NonparametricBound:
-    """The bound of the requested ``kind`` (``"constant"`` or ``"weight"``)."""
+    """The bound of the requested ``kind`` (``"constant"`` or ``"weight"``).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> design_bound(res.spectrum, res.selection, value=5e-8).value
+    5e-08
+    """
     if kind == "constant":
         return constant_bound(spectrum, selection, value, coverage)
     if kind == "weight":

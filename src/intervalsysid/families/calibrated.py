@@ -21,16 +21,33 @@ so the nominal model is a member.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from .structures import ParameterFamily
+from ..identify.bootstrap import BootstrapDraws, bootstrap_nominal
+from ..interval.family import AffineFamily, AffinePolynomial
+from ..settings import UncertaintySettings
+from .continuous import bilinear_deltas
 
-__all__ = ["Calibration", "calibrated_family", "double_factor", "loo_factor"]
+if TYPE_CHECKING:
+    from ..data import IOData
+    from ..identify.nominal import NominalModel
+    from .build import StructureFamilies
+
+__all__ = [
+    "CalibratedFamilies",
+    "Calibration",
+    "calibrate",
+    "calibrated_family",
+    "double_factor",
+    "loo_factor",
+]
 
 
 @dataclass(frozen=True)
@@ -142,7 +159,18 @@ def double_factor(
     num_scale: NDArray[np.float64],
 ) -> tuple[float, float]:
     """Double-bootstrap factor: the ``level`` quantile of how far ``p0`` lies, in units of
-    each redrawn record's own bootstrap box (see :func:`calibrated_family`)."""
+    each redrawn record's own bootstrap box (see :func:`calibrated_family`).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> p0 = np.array([0.5, 0.2])
+    >>> centres = p0 + 0.01 * rng.standard_normal((30, 2))
+    >>> inner = [c + 0.01 * rng.standard_normal((20, 2)) for c in centres]
+    >>> k, coverage = double_factor(inner, centres, p0, 1, 0.9, np.ones(1), np.ones(1))
+    >>> bool(k > 0), bool(coverage >= 0.9)
+    (True, True)
+    """
     centres = np.atleast_2d(np.asarray(inner_of, dtype=float))
     m = int(order)
     ratios = []
@@ -200,7 +228,7 @@ def calibrated_family(
     num_scale: ArrayLike | None = None,
     inner: list[NDArray[np.float64]] | None = None,
     inner_of: ArrayLike | None = None,
-) -> tuple[ParameterFamily, Calibration]:
+) -> tuple[AffineFamily, Calibration]:
     """The calibrated family of bootstrap draws ``parameters`` (rows, Eq. 16 order).
 
     ``den_scale``/``num_scale`` take the principal axes in scaled coefficients (the
@@ -225,8 +253,8 @@ def calibrated_family(
     --------
     >>> rng = np.random.default_rng(1)
     >>> draws = np.array([0.5, 0.2]) + 0.01 * rng.standard_normal((200, 2))
-    >>> fam, cal = calibrated_family(draws, [0.5, 0.2], order=1, level=0.9)
-    >>> fam.den0.tolist(), round(cal.loo_coverage, 2) >= 0.9
+    >>> fam, cal = calibrated_family(draws, [0.5, 0.2], order=1, dt=1.0, level=0.9)
+    >>> fam.denominator.nominal.tolist(), round(cal.loo_coverage, 2) >= 0.9
     ([1.0, 0.5], True)
     """
     lv = float(level)
@@ -256,22 +284,14 @@ def calibrated_family(
             rms[rms <= _STRUCTURAL * np.max(rms)] = 0.0
     den0 = np.concatenate([[1.0], p0[:m]])
     num0 = p0[m:]
-    fam = ParameterFamily(
+    fam = AffineFamily(
+        domain,  # type: ignore[arg-type]
+        dt,
+        AffinePolynomial(num0, (Un * cn[:, None]).T.copy(), -k * sn, k * sn),
+        AffinePolynomial(
+            den0, np.hstack([np.zeros((m, 1)), (Ud * cd[:, None]).T]), -k * sd, k * sd
+        ),
         name="calibrated",
-        domain=domain,
-        dt=dt,
-        num0=num0,
-        den0=den0,
-        num_basis=(Un * cn[:, None]).T.copy(),
-        den_basis=np.hstack([np.zeros((m, 1)), (Ud * cd[:, None]).T]),
-        num_lower=-k * sn,
-        num_upper=k * sn,
-        den_lower=-k * sd,
-        den_upper=k * sd,
-        num_coordinates=dn @ Un,
-        den_coordinates=dd @ Ud,
-        num_singular_values=sn,
-        den_singular_values=sd,
     )
     how = (
         "the leave-one-out ratios (joint coverage of held-out draws)"
@@ -293,3 +313,155 @@ def calibrated_family(
         double_coverage=double_coverage,
     )
     return fam, cal
+
+
+@dataclass(frozen=True, repr=False)
+class CalibratedFamilies:
+    """The calibration stage: discrete and continuous calibrated families and their draws.
+
+    Attributes
+    ----------
+    families : dict
+        ``{"discrete_calibrated": AffineFamily, "continuous_calibrated": AffineFamily}``.
+    calibration : dict
+        How each was sized (:class:`Calibration`), same keys.
+    bootstrap : BootstrapDraws
+        The re-identified redraws behind them.
+    """
+
+    families: dict[str, AffineFamily]
+    calibration: dict[str, Calibration]
+    bootstrap: BootstrapDraws
+
+    @property
+    def warnings(self) -> list[str]:
+        """Redraws that failed or identified an unstable model."""
+        draws = self.bootstrap
+        out = []
+        if draws.failed:
+            out.append(
+                f"{len(draws.failed)} of {draws.draws} bootstrap redraws failed to identify "
+                f"(first: {draws.failed[0]['reason']}); the calibrated families use the rest"
+            )
+        if draws.unstable:
+            out.append(
+                f"{draws.unstable} of {draws.draws} bootstrap redraws identified an unstable "
+                "model (kept in the calibrated families)"
+            )
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        lines = [f"calibrated families from {self.bootstrap.summary()}"]
+        for name, cal in self.calibration.items():
+            lines.append(
+                f"  {name}: {100 * cal.level:g} % ({cal.method}), factor k = {cal.factor:.3g}"
+            )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<CalibratedFamilies: {self.summary().splitlines()[0]}>"
+
+
+def calibrate(
+    data: IOData,
+    nominal: NominalModel,
+    structures: StructureFamilies,
+    settings: UncertaintySettings | None = None,
+    executor: Executor | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> CalibratedFamilies:
+    """The calibration stage: a bootstrap of the identification and the calibrated families.
+
+    The record is redrawn ``settings.bootstrap`` times (phase-randomised or block residuals
+    about the nominal response from its least-squares initial state), each redraw
+    re-identified with the nominal model's settings, and the calibrated families (discrete,
+    and continuous by the bilinear map) sized for ``settings.coverage_level`` by the double
+    bootstrap or leave-one-out (``docs/calibration.md``).
+
+    Parameters
+    ----------
+    data, nominal
+        The record and its nominal model.
+    structures : StructureFamilies
+        The continuous nominal and its frequency scaling (from :func:`build_families`).
+    settings : UncertaintySettings, optional
+        ``bootstrap``, ``bootstrap_seed``, ``resampling``, ``block_length``,
+        ``coverage_level``, ``calibration``, ``inner_bootstrap``, ``calibration_draws``,
+        ``jobs``.
+    executor : concurrent.futures.Executor, optional
+        Where to run the redraws (the results are the same however they are spread).
+    progress : callable, optional
+        ``progress("bootstrap", done, total)`` as redraws complete.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> cal = calibrate(res.data, res.nominal, res.structures,
+    ...                 UncertaintySettings(bootstrap=20, calibration="loo", jobs=1))
+    >>> sorted(cal.families), cal.bootstrap.draws
+    (['continuous_calibrated', 'discrete_calibrated'], 20)
+    """
+    unc = settings or UncertaintySettings()
+    if unc.calibration not in ("double", "loo"):
+        raise InputError(f"unknown calibration '{unc.calibration}': use 'double' or 'loo'")
+    double = unc.calibration == "double"
+
+    def step(done: int) -> None:
+        if progress is not None:
+            progress("bootstrap", done, unc.bootstrap)
+
+    draws = bootstrap_nominal(
+        data,
+        nominal,
+        draws=unc.bootstrap,
+        seed=unc.bootstrap_seed,
+        resampling=unc.resampling,
+        block_length=unc.block_length,
+        jobs=unc.jobs,
+        progress=step,
+        inner=unc.inner_bootstrap if double else 0,
+        inner_for=unc.calibration_draws if double else 0,
+        executor=executor,
+    )
+    p0 = nominal.parameters()
+    m = nominal.order
+    dt = data.dt
+    p_s0, cd, cn = structures.p_s0, structures.den_scale, structures.num_scale
+    families: dict[str, AffineFamily] = {}
+    calibration: dict[str, Calibration] = {}
+    families["discrete_calibrated"], calibration["discrete_calibrated"] = calibrated_family(
+        draws.parameters,
+        p0,
+        m,
+        "z",
+        dt,
+        unc.coverage_level,
+        inner=draws.inner,
+        inner_of=draws.inner_parameters_of,
+    )
+
+    def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        deltas = bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, nominal.num_degree, dt)[1]
+        return p_s0[None, :] + deltas
+
+    inner_s = None if draws.inner is None else [to_s(r) for r in draws.inner if len(r)]
+    inner_of_s = (
+        None
+        if draws.inner is None or draws.inner_parameters_of is None
+        else to_s(draws.inner_parameters_of[[len(r) > 0 for r in draws.inner]])
+    )
+    families["continuous_calibrated"], calibration["continuous_calibrated"] = calibrated_family(
+        to_s(draws.parameters),
+        p_s0,
+        m,
+        "s",
+        None,
+        unc.coverage_level,
+        cd,
+        cn,
+        inner=inner_s,
+        inner_of=inner_of_s,
+    )
+    return CalibratedFamilies(families, calibration, draws)

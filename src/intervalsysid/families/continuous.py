@@ -125,6 +125,12 @@ def discrete_parameters(
 
     The result has ``m + 1`` numerator coefficients; its leading one is zero (to rounding)
     when the continuous model came from a strictly proper discrete one.
+
+    Examples
+    --------
+    >>> p_s = continuous_parameters([-1.2, 0.5, 0.3, 0.1], 2, 1, 0.1)
+    >>> np.round(discrete_parameters(p_s, 2, 1, 0.1), 12).tolist()  # numerator of degree m
+    [-1.2, 0.5, 0.0, 0.3, 0.1]
     """
     den, num, lead = _map(p_s, order, num_degree, dt, "s->z")
     return np.concatenate([den[1:] / lead, num / lead])

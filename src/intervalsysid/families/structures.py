@@ -10,130 +10,40 @@
 - **Structure 3** (Eq. 5): partial fractions of every realised model, modes matched to the
   nominal's, intervals of each coefficient, and natural-frequency and damping ranges.
 
-Each family is returned in the one family format of the project (a plain dict):
-``{domain, dt, numerator: {nominal, basis, lower, upper}, denominator: {...}}``, polynomials
-in descending powers, ``basis`` as full-length polynomials (a denominator basis polynomial
-has a leading 0, so every member stays monic).  The same functions build the continuous
-families from the bilinear-mapped parameters (:mod:`intervalsysid.families.continuous`).
+Each family is an :class:`~intervalsysid.interval.AffineFamily`, the one family type of the
+project (its ``to_dict`` is the family format), polynomials in descending powers, the basis
+as full-length polynomials (a denominator basis polynomial has a leading 0, so every member
+stays monic).  The same functions build the continuous families from the bilinear-mapped
+parameters (:mod:`intervalsysid.families.continuous`).  A model given by its parameter
+vector (Eq. 16 order) is located in a family by :func:`parameter_coordinates`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
+from ..interval._poly import companion_roots, polyval_rows
+from ..interval.family import AffineFamily, AffinePolynomial
+from ..interval.poles import continuous_pole
+
 __all__ = [
-    "ParameterFamily",
     "box_family",
     "family_dict",
+    "parameter_contains",
+    "parameter_coordinates",
+    "parameter_membership",
     "structure1_family",
     "structure2_family",
+    "structure2_singular_values",
     "structure3_modes",
 ]
 
 
-@dataclass(frozen=True)
-class ParameterFamily:
-    """An affine family of transfer functions with box-bounded coordinates.
-
-    Attributes
-    ----------
-    name : str
-        ``"structure1"`` or ``"structure2"``.
-    domain : str
-        ``"z"`` or ``"s"``.
-    dt : float or None
-        Sampling period (``"z"``) or None (``"s"``).
-    num0, den0 : ndarray
-        Nominal numerator and monic denominator, descending powers.
-    num_basis, den_basis : ndarray
-        Basis polynomials as rows of full length (``den_basis[:, 0] == 0``).
-    num_lower, num_upper, den_lower, den_upper : ndarray
-        Coordinate bounds.
-    num_singular_values, den_singular_values : ndarray or None
-        Structure 2: singular values of ``Delta_n`` and ``Delta_d`` (padded with zeros to
-        the basis size).
-    num_coordinates, den_coordinates : ndarray
-        Coordinates of every realised point (rows), e.g. ``Delta q_i`` for structure 2.
-    """
-
-    name: str
-    domain: str
-    dt: float | None
-    num0: NDArray[np.float64]
-    den0: NDArray[np.float64]
-    num_basis: NDArray[np.float64]
-    den_basis: NDArray[np.float64]
-    num_lower: NDArray[np.float64]
-    num_upper: NDArray[np.float64]
-    den_lower: NDArray[np.float64]
-    den_upper: NDArray[np.float64]
-    num_coordinates: NDArray[np.float64]
-    den_coordinates: NDArray[np.float64]
-    num_singular_values: NDArray[np.float64] | None = None
-    den_singular_values: NDArray[np.float64] | None = None
-
-    def coordinates(self, p: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Coordinates ``(a, b)`` of a parameter vector ``p`` (Eq. 16 order) in this family.
-
-        The bases are square and invertible (unit vectors, singular vectors, or singular
-        vectors of frequency-scaled coefficients), so ``p - p0 = basis^T (a, b)`` has one
-        solution.
-        """
-        p = np.asarray(p, dtype=float)
-        m = self.den0.size - 1
-        dd = p[:m] - self.den0[1:]
-        dn = p[m:] - self.num0
-        return _solve_basis(self.num_basis, dn), _solve_basis(self.den_basis[:, 1:], dd)
-
-    def membership(
-        self, p: ArrayLike, rtol: float = 1e-12
-    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        """Per coordinate, whether ``p`` lies within the bounds: ``(numerator, denominator)``.
-
-        The tolerance is ``rtol`` of each bound plus the rounding of forming ``p - p0`` (a
-        few ulps of the nominal coefficients), so that a realised point that defines a
-        bound always tests inside.
-        """
-        a, b = self.coordinates(p)
-        eps = np.finfo(float).eps
-        num_slack = 8 * eps * float(np.max(np.abs(self.num0), initial=0.0))
-        den_slack = 8 * eps * float(np.max(np.abs(self.den0), initial=0.0))
-        return (
-            _in_box(a, self.num_lower, self.num_upper, rtol, num_slack),
-            _in_box(b, self.den_lower, self.den_upper, rtol, den_slack),
-        )
-
-    def contains(self, p: ArrayLike, rtol: float = 1e-12) -> bool:
-        """Whether the model with parameters ``p`` is a member (every coordinate in its box).
-
-        The bases span the whole parameter space for these structures, so membership is the
-        box test of :meth:`membership`.
-        """
-        a_in, b_in = self.membership(p, rtol)
-        return bool(np.all(a_in) and np.all(b_in))
-
-    def to_dict(self) -> dict[str, Any]:
-        """The family format (plain JSON-ready Python)."""
-        return family_dict(
-            self.domain,
-            self.dt,
-            self.num0,
-            self.num_basis,
-            self.num_lower,
-            self.num_upper,
-            self.den0,
-            self.den_basis,
-            self.den_lower,
-            self.den_upper,
-            name=self.name,
-        )
-
-
+# ---------------------------------------------------------------------------- membership
 def _solve_basis(basis: NDArray[np.float64], delta: NDArray[np.float64]) -> NDArray[np.float64]:
     # Rows of ``basis`` are the basis polynomials: delta = basis^T x.
     if basis.size == 0:
@@ -152,6 +62,68 @@ def _in_box(
     return (x >= lo - tol) & (x <= hi + tol)
 
 
+def parameter_coordinates(
+    family: AffineFamily, p: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Coordinates ``(a, b)`` in ``family`` of the model with parameters ``p`` (Eq. 16 order).
+
+    The families of this module have square, invertible bases (unit vectors, singular
+    vectors, or singular vectors of frequency-scaled coefficients; a denominator basis
+    polynomial has a leading 0), so ``p - p0 = basis^T (a, b)`` has one solution.
+
+    Examples
+    --------
+    >>> fam = structure1_family([[0.1, 0.02], [-0.05, 0.01]], [0.02], [1.0, -0.9], "z", 1.0)
+    >>> [np.round(c, 12).tolist() for c in parameter_coordinates(fam, [-0.85, 0.03])]
+    [[0.01], [0.05]]
+    """
+    p = np.asarray(p, dtype=float)
+    num, den = family.numerator, family.denominator
+    m = den.nominal.size - 1
+    dd = p[:m] - den.nominal[1:]
+    dn = p[m:] - num.nominal
+    return _solve_basis(num.basis, dn), _solve_basis(den.basis[:, 1:], dd)
+
+
+def parameter_membership(
+    family: AffineFamily, p: ArrayLike, rtol: float = 1e-12
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Per coordinate, whether ``p`` lies within the bounds: ``(numerator, denominator)``.
+
+    The tolerance is ``rtol`` of each bound plus the rounding of forming ``p - p0`` (a few
+    ulps of the nominal coefficients), so that a realized point that defines a bound always
+    tests inside.
+
+    Examples
+    --------
+    >>> fam = structure1_family([[0.1, 0.02], [-0.05, 0.01]], [0.02], [1.0, -0.9], "z", 1.0)
+    >>> [c.tolist() for c in parameter_membership(fam, [-0.85, 0.05])]
+    [[False], [True]]
+    """
+    a, b = parameter_coordinates(family, p)
+    num, den = family.numerator, family.denominator
+    eps = np.finfo(float).eps
+    num_slack = 8 * eps * float(np.max(np.abs(num.nominal), initial=0.0))
+    den_slack = 8 * eps * float(np.max(np.abs(den.nominal), initial=0.0))
+    return (
+        _in_box(a, num.lower, num.upper, rtol, num_slack),
+        _in_box(b, den.lower, den.upper, rtol, den_slack),
+    )
+
+
+def parameter_contains(family: AffineFamily, p: ArrayLike, rtol: float = 1e-12) -> bool:
+    """Whether the model with parameters ``p`` is a member (every coordinate in its box).
+
+    Examples
+    --------
+    >>> fam = structure1_family([[0.1, 0.02], [-0.05, 0.01]], [0.02], [1.0, -0.9], "z", 1.0)
+    >>> parameter_contains(fam, [-0.9, 0.02]), parameter_contains(fam, [-0.5, 0.02])
+    (True, False)
+    """
+    a_in, b_in = parameter_membership(family, p, rtol)
+    return bool(np.all(a_in) and np.all(b_in))
+
+
 def family_dict(
     domain: str,
     dt: float | None,
@@ -165,7 +137,7 @@ def family_dict(
     den_upper: ArrayLike,
     name: str | None = None,
 ) -> dict[str, Any]:
-    """Assemble the family format.
+    """Assemble the family format (the same as ``AffineFamily(...).to_dict()``).
 
     Examples
     --------
@@ -174,31 +146,46 @@ def family_dict(
     >>> d["denominator"]["basis"], d["numerator"]["upper"]
     ([[0.0, 1.0]], [0.2])
     """
-
-    def poly(nominal: ArrayLike, basis: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> dict[str, Any]:
-        return {
-            "nominal": [float(c) for c in np.asarray(nominal, dtype=float)],
-            "basis": [
-                [float(c) for c in row] for row in np.atleast_2d(np.asarray(basis, dtype=float))
-            ]
-            if np.size(basis)
-            else [],
-            "lower": [float(c) for c in np.asarray(lo, dtype=float)],
-            "upper": [float(c) for c in np.asarray(hi, dtype=float)],
-        }
-
-    out: dict[str, Any] = {}
-    if name is not None:
-        out["name"] = name
-    out["domain"] = domain
-    out["dt"] = None if dt is None else float(dt)
-    out["numerator"] = poly(num0, num_basis, num_lower, num_upper)
-    out["denominator"] = poly(den0, den_basis, den_lower, den_upper)
-    return out
+    return _affine(
+        name,
+        domain,
+        dt,
+        num0,
+        num_basis,
+        num_lower,
+        num_upper,
+        den0,
+        den_basis,
+        den_lower,
+        den_upper,
+    ).to_dict()
 
 
+def _affine(
+    name: str | None,
+    domain: str,
+    dt: float | None,
+    num0: ArrayLike,
+    num_basis: ArrayLike,
+    num_lower: ArrayLike,
+    num_upper: ArrayLike,
+    den0: ArrayLike,
+    den_basis: ArrayLike,
+    den_lower: ArrayLike,
+    den_upper: ArrayLike,
+) -> AffineFamily:
+    return AffineFamily(
+        domain,  # type: ignore[arg-type]
+        None if dt is None else float(dt),
+        AffinePolynomial(num0, num_basis, num_lower, num_upper),
+        AffinePolynomial(den0, den_basis, den_lower, den_upper),
+        name=name,
+    )
+
+
+# ---------------------------------------------------------------------------- structures
 def _bounds(coords: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    # Eq. 21 / 28: the realised values and 0 (the nominal itself) in every interval.
+    # Eq. 21 / 28: the realized values and 0 (the nominal itself) in every interval.
     if coords.shape[0] == 0:
         z = np.zeros(coords.shape[1])
         return z, z.copy()
@@ -221,7 +208,7 @@ def box_family(
     dt: float | None = None,
     den_scale: ArrayLike | None = None,
     num_scale: ArrayLike | None = None,
-) -> ParameterFamily:
+) -> AffineFamily:
     """The family spanned by orthonormal axes with the tightest box holding every point.
 
     ``den_axes`` (m x m) and ``num_axes`` ((M+1) x (M+1)) hold the axes as columns; the
@@ -233,6 +220,12 @@ def box_family(
     ``Delta d / den_scale`` (e.g. of a frequency-scaled continuous model, where the
     coefficients of ``s^k`` span dozens of decades); the basis polynomials are then
     ``den_scale * axis`` in the model's own coefficients.
+
+    Examples
+    --------
+    >>> fam = box_family("box", [[0.1, 0.02]], [0.02], [1.0, -0.9], [[1.0]], [[1.0]], "z", 1.0)
+    >>> fam.name, fam.denominator.upper.tolist(), fam.numerator.upper.tolist()
+    ('box', [0.1], [0.02])
     """
     num0 = np.asarray(num0, dtype=float)
     den0 = np.asarray(den0, dtype=float)
@@ -248,21 +241,8 @@ def box_family(
     n_lo, n_hi = _bounds(qn)
     # Eq. 27: q_i(z) = sum_j U_i(j) z^(m-j): a leading 0 keeps the family monic.
     den_basis = np.hstack([np.zeros((m, 1)), (Ud * cd[:, None]).T])
-    return ParameterFamily(
-        name=name,
-        domain=domain,
-        dt=dt,
-        num0=num0,
-        den0=den0,
-        num_basis=(Un * cn[:, None]).T.copy(),
-        den_basis=den_basis,
-        num_lower=n_lo,
-        num_upper=n_hi,
-        den_lower=d_lo,
-        den_upper=d_hi,
-        num_coordinates=qn,
-        den_coordinates=qd,
-    )
+    num_basis = (Un * cn[:, None]).T
+    return _affine(name, domain, dt, num0, num_basis, n_lo, n_hi, den0, den_basis, d_lo, d_hi)
 
 
 def structure1_family(
@@ -271,8 +251,8 @@ def structure1_family(
     den0: ArrayLike,
     domain: str = "z",
     dt: float | None = None,
-) -> ParameterFamily:
-    """Structure 1 (Eq. 20-22): coefficient intervals over the realised points.
+) -> AffineFamily:
+    """Structure 1 (Eq. 20-22): coefficient intervals over the realized points.
 
     Parameters
     ----------
@@ -285,10 +265,10 @@ def structure1_family(
 
     Examples
     --------
-    >>> fam = structure1_family([[0.1, 0.02], [-0.05, 0.01]], [0.02], [1.0, -0.9])
-    >>> fam.den_lower.tolist(), fam.den_upper.tolist()
+    >>> fam = structure1_family([[0.1, 0.02], [-0.05, 0.01]], [0.02], [1.0, -0.9], "z", 1.0)
+    >>> fam.denominator.lower.tolist(), fam.denominator.upper.tolist()
     ([-0.05], [0.1])
-    >>> fam.num_lower.tolist(), fam.num_upper.tolist()
+    >>> fam.numerator.lower.tolist(), fam.numerator.upper.tolist()
     ([0.0], [0.02])
     """
     m = np.size(den0) - 1
@@ -310,6 +290,19 @@ def _svd_basis(delta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray
     return U, np.concatenate([s, np.zeros(n - s.size)])
 
 
+def _scaled_deltas(
+    delta_p: ArrayLike,
+    order: int,
+    n_num: int,
+    den_scale: ArrayLike | None,
+    num_scale: ArrayLike | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    dd, dn = _split(delta_p, order)
+    cd = np.ones(order) if den_scale is None else np.asarray(den_scale, dtype=float)
+    cn = np.ones(n_num) if num_scale is None else np.asarray(num_scale, dtype=float)
+    return dd / cd, dn / cn, cd, cn
+
+
 def structure2_family(
     delta_p: ArrayLike,
     num0: ArrayLike,
@@ -318,35 +311,47 @@ def structure2_family(
     dt: float | None = None,
     den_scale: ArrayLike | None = None,
     num_scale: ArrayLike | None = None,
-) -> ParameterFamily:
+) -> AffineFamily:
     """Structure 2 (Eq. 23-28): the SVD bases of ``Delta_d`` and ``Delta_n`` and boxes.
 
     ``den_scale``/``num_scale`` take the SVD of scaled coefficients (see
     :func:`box_family`); the continuous families use the frequency scaling of
-    :func:`~intervalsysid.families.continuous.frequency_scales`.
+    :func:`~intervalsysid.families.continuous.frequency_scales`.  The singular values are
+    :func:`structure2_singular_values`.
 
     Examples
     --------
-    >>> fam = structure2_family([[0.1, 0.0, 1.0], [0.2, 0.0, 2.0]], [1.0], [1.0, 0.5, 0.1])
-    >>> np.round(fam.den_basis, 12).tolist()
+    >>> fam = structure2_family([[0.1, 0.0, 1.0], [0.2, 0.0, 2.0]], [1.0], [1.0, 0.5, 0.1], "s")
+    >>> np.round(fam.denominator.basis, 12).tolist()
     [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    >>> fam.den_singular_values.round(6).tolist(), fam.den_upper.round(6).tolist()
-    ([0.223607, 0.0], [0.2, 0.0])
+    >>> fam.denominator.upper.round(6).tolist()
+    [0.2, 0.0]
     """
     m = np.size(den0) - 1
-    dd, dn = _split(delta_p, m)
-    cd = np.ones(m) if den_scale is None else np.asarray(den_scale, dtype=float)
-    cn = np.ones(np.size(num0)) if num_scale is None else np.asarray(num_scale, dtype=float)
-    Ud, sd = _svd_basis((dd / cd).T)  # Eq. 25
-    Un, sn = _svd_basis((dn / cn).T)
-    fam = box_family("structure2", delta_p, num0, den0, Ud, Un, domain, dt, cd, cn)
-    return replace(fam, num_singular_values=sn, den_singular_values=sd)
+    dd, dn, cd, cn = _scaled_deltas(delta_p, m, np.size(num0), den_scale, num_scale)
+    Ud, _ = _svd_basis(dd.T)  # Eq. 25
+    Un, _ = _svd_basis(dn.T)
+    return box_family("structure2", delta_p, num0, den0, Ud, Un, domain, dt, cd, cn)
 
 
-def _continuous_pole(z: complex, domain: str, dt: float | None) -> complex:
-    if domain == "s":
-        return complex(z)
-    return complex(np.log(complex(z)) / float(dt)) if z != 0 else complex(-np.inf)
+def structure2_singular_values(
+    delta_p: ArrayLike,
+    order: int,
+    den_scale: ArrayLike | None = None,
+    num_scale: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Singular values ``(numerator, denominator)`` of ``Delta_n`` and ``Delta_d`` (Eq. 25),
+    padded with zeros to the basis size: the paper's Table 2 beside structure 2.
+
+    Examples
+    --------
+    >>> num_sv, den_sv = structure2_singular_values([[0.1, 0.0, 1.0], [0.2, 0.0, 2.0]], 2)
+    >>> den_sv.round(6).tolist(), num_sv.round(6).tolist()
+    ([0.223607, 0.0], [2.236068])
+    """
+    dp = np.atleast_2d(np.asarray(delta_p, dtype=float))
+    dd, dn, _, _ = _scaled_deltas(dp, order, dp.shape[1] - order, den_scale, num_scale)
+    return _svd_basis(dn.T)[1], _svd_basis(dd.T)[1]
 
 
 def _partial_fractions(
@@ -362,23 +367,11 @@ def _partial_fractions(
     den = np.atleast_2d(den)
     n_models, m1 = den.shape
     m = m1 - 1
-    comp = np.zeros((n_models, m, m))
-    comp[:, 0, :] = -den[:, 1:]
-    if m > 1:
-        comp[:, np.arange(1, m), np.arange(m - 1)] = 1.0
-    poles = np.linalg.eigvals(comp) if m else np.zeros((n_models, 0), dtype=complex)
+    poles = companion_roots(den[:, 1:])
     direct = num[:, 0] if num.shape[1] == m1 else np.zeros(n_models)
     rem = num - direct[:, None] * den if num.shape[1] == m1 else num
     dden = den[:, :-1] * np.arange(m, 0, -1)[None, :]
-    return poles, _horner(rem, poles) / _horner(dden, poles), direct
-
-
-def _horner(coeffs: NDArray[np.float64], x: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    """Row-wise ``polyval``: polynomial ``coeffs[i]`` at the points ``x[i]``."""
-    out = np.zeros(x.shape, dtype=complex)
-    for k in range(coeffs.shape[1]):
-        out = out * x + coeffs[:, k][:, None]
-    return out
+    return poles, polyval_rows(rem, poles) / polyval_rows(dden, poles), direct
 
 
 def structure3_modes(
@@ -461,7 +454,7 @@ def structure3_modes(
             else:
                 zp = complex(zp.real, 0.0)
                 a1, a0, b1, b0 = -zp.real, np.nan, float(np.real(r)), np.nan
-            s = _continuous_pole(zp, domain, dt)
+            s = complex(continuous_pole(zp, domain, dt))
             v = values[n]
             v["a1"].append(a1)
             v["a0"].append(a0)

@@ -19,19 +19,18 @@ its reason, an unstable one is kept and counted; neither is dropped silently.
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
-from .._workers import init_worker
 from ..data import IOData
 from ..errors import InputError
+from ..parallel import chunks, default_jobs, process_pool, worker_state
 from ..simulate import free_response, simulate
 from .nominal import NominalModel, identify_nominal
 
@@ -104,7 +103,7 @@ def surrogate_residual(
     raise InputError(f"unknown resampling '{method}': use 'phase' or 'block'")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class BootstrapDraws:
     """The re-identified parameter vectors and what happened to every redraw.
 
@@ -144,6 +143,21 @@ class BootstrapDraws:
     inner_parameters_of: NDArray[np.float64] | None = None
     okid_solver: str = "qr"
 
+    def summary(self) -> str:
+        """One line for a terminal or a notebook."""
+        inner = (
+            ""
+            if self.inner is None
+            else f", {len(self.inner)} redrawn {max((len(x) for x in self.inner), default=0)} times"
+        )
+        return (
+            f"{self.parameters.shape[0]} of {self.draws} redraws identified ({self.resampling}, "
+            f"seed {self.seed}{inner}; {len(self.failed)} failed, {self.unstable} unstable)"
+        )
+
+    def __repr__(self) -> str:
+        return f"<BootstrapDraws: {self.summary()}>"
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "draws": self.draws,
@@ -167,23 +181,37 @@ class BootstrapDraws:
 # How every redraw's OKID solves its least squares (identify.okid: same estimate to ~1e-8).
 OKID_SOLVER = "gram"
 
-# State shared with forked workers (read-only), so that the record is not pickled per task.
-_STATE: dict[str, Any] = {}
+
+@dataclass(frozen=True)
+class DrawState:
+    """What every redraw needs (read-only): passed to the tasks, never kept in a global."""
+
+    u: NDArray[np.float64]
+    dt: float
+    yhat: NDArray[np.float64]
+    y_e: NDArray[np.float64]
+    seed: int
+    method: str
+    block_length: int | None
+    inner: int
+    inner_for: int
+    settings: dict[str, Any]
+
+
+DrawResult = tuple[int, NDArray[np.float64] | None, bool, str, Any]
 
 
 def _redraw(
-    yhat: NDArray[np.float64], y_e: NDArray[np.float64], rng: np.random.Generator
+    st: DrawState, yhat: NDArray[np.float64], y_e: NDArray[np.float64], rng: np.random.Generator
 ) -> NDArray[np.float64]:
-    st = _STATE
-    return yhat + surrogate_residual(y_e, rng, st["method"], st["block_length"])
+    return yhat + surrogate_residual(y_e, rng, st.method, st.block_length)
 
 
-def _identify(y: NDArray[np.float64]) -> tuple[NominalModel | None, str]:
-    st = _STATE
+def _identify(st: DrawState, y: NDArray[np.float64]) -> tuple[NominalModel | None, str]:
     try:
         # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
         model = identify_nominal(
-            IOData(u=st["u"], y=y[:, None], dt=st["dt"]), **st["settings"], solver=OKID_SOLVER
+            IOData(u=st.u, y=y[:, None], dt=st.dt), **st.settings, solver=OKID_SOLVER
         )
     except InputError as exc:
         return None, str(exc)
@@ -192,17 +220,20 @@ def _identify(y: NDArray[np.float64]) -> tuple[NominalModel | None, str]:
     return model, ""
 
 
-def _one_draw(b: int) -> tuple[int, NDArray[np.float64] | None, bool, str, Any]:
+def one_draw(st: DrawState, b: int) -> DrawResult:
     """Draw ``b``: its re-identified parameters and, for the first ``inner_for`` draws,
-    the parameters of its own ``inner`` redraws (the second level of a double bootstrap)."""
-    st = _STATE
-    y = _redraw(st["yhat"], st["y_e"], np.random.default_rng([st["seed"], b]))
-    model, reason = _identify(y)
+    the parameters of its own ``inner`` redraws (the second level of a double bootstrap).
+
+    Every draw has a generator of its own, seeded by ``(seed, b)``: the draws do not depend
+    on how they are spread over workers.
+    """
+    y = _redraw(st, st.yhat, st.y_e, np.random.default_rng([st.seed, b]))
+    model, reason = _identify(st, y)
     if model is None:
         return b, None, False, reason, None
     inner = None
-    if b < st["inner_for"]:
-        data_b = IOData(u=st["u"], y=y[:, None], dt=st["dt"])
+    if b < st.inner_for:
+        data_b = IOData(u=st.u, y=y[:, None], dt=st.dt)
         try:
             yhat_b = _response_with_initial_state(model, data_b)
         except InputError:
@@ -210,12 +241,20 @@ def _one_draw(b: int) -> tuple[int, NDArray[np.float64] | None, bool, str, Any]:
             return b, None, False, "unstable redraw whose response overflows", None
         e_b = y - yhat_b
         rows = []
-        for i in range(st["inner"]):
-            m_i, _ = _identify(_redraw(yhat_b, e_b, np.random.default_rng([st["seed"], b, i])))
+        for i in range(st.inner):
+            rng = np.random.default_rng([st.seed, b, i])
+            m_i, _ = _identify(st, _redraw(st, yhat_b, e_b, rng))
             if m_i is not None:
                 rows.append(m_i.parameters())
         inner = np.array(rows)
     return b, model.parameters(), model.stable, "", inner
+
+
+def draw_range(st: DrawState | None, draws: range) -> list[DrawResult]:
+    """The draws ``draws`` (a task); ``st`` None: the state of this worker's pool."""
+    state = worker_state("bootstrap") if st is None else st
+    with threadpool_limits(1):  # small problems: one BLAS thread beats several contending
+        return [one_draw(state, b) for b in draws]
 
 
 def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray[np.float64]:
@@ -251,6 +290,7 @@ def bootstrap_nominal(
     progress: Callable[[int], None] | None = None,
     inner: int = 0,
     inner_for: int = 0,
+    executor: Executor | None = None,
 ) -> BootstrapDraws:
     """``B`` redraws of a SISO record, each re-identified with the nominal model's settings.
 
@@ -266,18 +306,30 @@ def bootstrap_nominal(
     block_length : int, optional
         For ``"block"`` (default ``4 N^(1/3)``).
     jobs : int, optional
-        Processes (default: the machine's cores); 1 runs in this process.
+        Processes of a pool made for this call (default: the machine's cores); 1 runs in
+        this process.  Ignored with ``executor``.
     progress : callable, optional
         Called with the number of redraws done so far.
     inner, inner_for : int
         Double bootstrap: ``inner`` redraws of each of the first ``inner_for`` draws, each
         re-identified (``inner * inner_for`` more identifications).
+    executor : concurrent.futures.Executor, optional
+        Where to run the redraws (a process pool of any start method, a thread pool, a
+        distributed client's executor).  The draws are the same however they are spread.
 
     Raises
     ------
     InputError
         ``B`` too small, unknown resampling, or more than ``MAX_FAILED_SHARE`` of the
         redraws failing to identify.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> draws = bootstrap_nominal(res.data, res.nominal, draws=20, seed=1, jobs=1)
+    >>> draws.parameters.shape, draws.failed
+    ((20, 12), [])
     """
     B = int(draws)
     if B != draws or B < MIN_DRAWS:
@@ -292,8 +344,7 @@ def bootstrap_nominal(
     if data.inputs != 1 or data.outputs != 1:
         raise InputError("the bootstrap is built for one input and one output")
     yhat = _response_with_initial_state(nominal, data)
-    _STATE.clear()
-    _STATE.update(
+    state = DrawState(
         u=data.u,
         dt=data.dt,
         yhat=yhat,
@@ -311,39 +362,44 @@ def bootstrap_nominal(
             "hankel_cols": nominal.hankel_cols,
         },
     )
-    n_jobs = int(jobs) if jobs else (os.cpu_count() or 1)
-    n_jobs = max(1, min(n_jobs, B))
-    results: list[tuple[int, NDArray[np.float64] | None, bool, str, Any]] = []
-    try:
-        if n_jobs > 1 and "fork" in mp.get_all_start_methods():
-            pool = ProcessPoolExecutor(
-                n_jobs,
-                mp_context=mp.get_context("fork"),
-                initializer=init_worker,
-                initargs=(os.getpid(),),
-            )
+    # Tasks: one per draw with a second level (heavy), the light ones in a few chunks.
+    heavy = [range(b, b + 1) for b in range(state.inner_for)]
+    n_jobs = max(1, min(int(jobs) if jobs else default_jobs(), B))
+    light = list(chunks(B - state.inner_for, 4 * n_jobs))
+    tasks = heavy + [range(r.start + state.inner_for, r.stop + state.inner_for) for r in light]
+    done = [0]
+
+    def step(results: list[DrawResult]) -> list[DrawResult]:
+        done[0] += len(results)
+        if progress is not None:
+            progress(done[0])
+        return results
+
+    results: list[DrawResult] = []
+    if executor is not None:
+        # Any executor (threads, processes, a cluster): the state travels with each task.
+        futures = [executor.submit(draw_range, state, r) for r in tasks]
+        try:
+            for f in as_completed(futures):
+                results.extend(step(f.result()))
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+        n_jobs = 0
+    elif n_jobs > 1:
+        # A pool of our own: the state reaches each worker once, through its initializer.
+        with process_pool(n_jobs, {"bootstrap": state}) as pool:
+            futures = [pool.submit(draw_range, None, r) for r in tasks]
             try:
-                chunk = 1 if inner else max(1, B // (4 * n_jobs))
-                for res in pool.map(_one_draw, range(B), chunksize=chunk):
-                    results.append(res)
-                    if progress is not None:
-                        progress(len(results))
+                for f in as_completed(futures):
+                    results.extend(step(f.result()))
             except BaseException:
                 pool.shutdown(wait=True, cancel_futures=True)
                 raise
-            pool.shutdown(wait=True)
-        else:
-            from threadpoolctl import threadpool_limits
-
-            n_jobs = 1
-            # Small problems: one BLAS thread is faster than several contending.
-            with threadpool_limits(1):
-                for b in range(B):
-                    results.append(_one_draw(b))
-                    if progress is not None:
-                        progress(len(results))
-    finally:
-        _STATE.clear()
+    else:
+        for r in tasks:
+            results.extend(step(draw_range(state, r)))
     results.sort(key=lambda r: r[0])
     params = [r[1] for r in results if r[1] is not None]
     failed = [{"draw": r[0], "reason": r[3]} for r in results if r[1] is None]
@@ -365,7 +421,7 @@ def bootstrap_nominal(
         resampling=resampling,
         block_length=block_length,
         seed=int(seed),
-        jobs=n_jobs,
+        jobs=n_jobs,  # 0: the caller's executor
         inner=inner_sets if inner else None,
         inner_parameters_of=np.array(inner_of).reshape(len(inner_of), n_p) if inner else None,
         okid_solver=OKID_SOLVER,

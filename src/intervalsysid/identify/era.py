@@ -1,4 +1,4 @@
-"""Eigensystem realisation algorithm (ERA) and the modal table (ALGORITHM.md section 1).
+"""Eigensystem realisation algorithm (ERA) and the modal table (docs/method.md, section 1).
 
 From Markov parameters ``Y_k`` (``Y_0 = D``) the block Hankel matrices
 
@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..interval.poles import continuous_pole, damping_ratio, natural_frequency
 
 __all__ = ["ERAResult", "Mode", "default_hankel_shape", "era", "modal_table"]
 
@@ -277,9 +278,9 @@ def modal_table(result: ERAResult, dt: float) -> list[Mode]:
         modes.append(
             Mode(
                 pole=complex(z),
-                continuous_pole=_continuous(z, dt),
-                frequency_hz=_frequency(z, dt),
-                damping_ratio=_damping(z),
+                continuous_pole=None if z == 0 else complex(continuous_pole(z, "z", dt)),
+                frequency_hz=float(natural_frequency(z, "z", dt)),
+                damping_ratio=float(damping_ratio(z, "z", at_origin=-1.0)),
                 kind="pair" if is_pair else "real",
                 msv=msv,
                 emac=float(emac_out * emac_in),
@@ -288,25 +289,6 @@ def modal_table(result: ERAResult, dt: float) -> list[Mode]:
         )
     modes.sort(key=lambda md: (md.frequency_hz, md.damping_ratio))
     return modes
-
-
-def _continuous(z: complex, dt: float) -> complex | None:
-    if z == 0:
-        return None
-    return complex(np.log(complex(z)) / dt)
-
-
-def _frequency(z: complex, dt: float) -> float:
-    if z == 0:
-        return float("inf")
-    return float(abs(np.log(complex(z))) / (2 * np.pi * dt))
-
-
-def _damping(z: complex) -> float:
-    if z == 0:
-        return 1.0
-    s = np.log(complex(z))
-    return float(-s.real / abs(s)) if abs(s) > 0 else -1.0
 
 
 def _emac(identified: NDArray[np.complex128], predicted: NDArray[np.complex128]) -> float:

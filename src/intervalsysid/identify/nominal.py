@@ -44,7 +44,7 @@ MAX_HANKEL_SIZE = 5000
 _FEEDTHROUGH_SIGNIFICANCE = 3.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class NominalModel:
     """An identified discrete-time model with its transfer function and modal table.
 
@@ -114,6 +114,25 @@ class NominalModel:
         if not self.is_siso:
             raise ValueError("the parameter vector of Eq. 7 is defined for one input and output")
         return params_from_tf(self.num[0, 0], self.den)
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook: orders and the modal table."""
+        q, r = self.num.shape[:2]
+        lines = [
+            f"order {self.order}, numerator degree {self.num_degree}, {r} input(s) x {q} "
+            f"output(s), dt = {self.dt:g} s, {'stable' if self.stable else 'UNSTABLE'}",
+            f"OKID observer order {self.observer_order}, ERA Hankel {self.hankel_rows} x "
+            f"{self.hankel_cols} blocks",
+        ]
+        for k, md in enumerate(self.modes, 1):
+            lines.append(
+                f"  mode {k}: {md.frequency_hz:.4f} Hz, damping {100 * md.damping_ratio:.3f} %, "
+                f"EMAC {md.emac:.3f}, MSV {md.msv:.3e}"
+            )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<NominalModel: {self.summary().splitlines()[0]}>"
 
     def frequency_response(self, frequency_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """``g(exp(j 2 pi f dt), p0)``, shape ``(len(f), q, r)``."""
@@ -300,6 +319,13 @@ def fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:
 
     ``yhat`` is the response of the model to the record's input from zero initial state
     (Eq. 8); 100 is a perfect fit, 0 no better than the mean, negative worse.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> rec = minimast.generate(seed=0, process_noise_std=0, measurement_noise_std=0)
+    >>> bool(fit_percent(identify_nominal(rec.data, 6, num_degree=5), rec.data)[0] > 99.999)
+    True
     """
     # An unstable model may diverge over the record: its fit is then -inf (null in JSON).
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

@@ -1,6 +1,6 @@
 """Observer/Kalman filter identification (OKID): Markov parameters from input/output data.
 
-ALGORITHM.md section 1 (Juang, Phan, Horta and Longman, 1993).  With ``v(k) = [u(k); y(k)]``
+docs/method.md, section 1 (Juang, Phan, Horta and Longman, 1993).  With ``v(k) = [u(k); y(k)]``
 and observer order ``p``, the observer Markov parameters ``Ybar_i`` solve, in the least-
 squares sense over ``k = p .. N-1``,
 
@@ -121,7 +121,7 @@ class OKIDResult:
 
 
 def system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]:
-    """System Markov parameters from observer Markov parameters (ALGORITHM.md section 1).
+    """System Markov parameters from observer Markov parameters (docs/method.md, section 1).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Analysis of affine interval families of transfer functions (ALGORITHM.md section 8).
+"""Analysis of affine interval families of transfer functions (docs/method.md, section 9).
 
 A family ``G = (n_0 + sum a_i r_i) / (d_0 + sum b_i q_i)`` with ``a`` and ``b`` in independent
 boxes (the family format of ``result.json``; see :mod:`.family`) is analysed exactly:

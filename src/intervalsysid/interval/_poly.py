@@ -1,16 +1,25 @@
-"""Small polynomial kernels shared by the interval modules (private).
+"""Small polynomial kernels: the one home of the package's polynomial helpers (private).
 
-Coefficients are in descending powers throughout, as in :func:`numpy.polyval`.
+Shared by the interval modules and by the identification code (which may import the interval
+layer, never the reverse).  Coefficients are in descending powers throughout, as in
+:func:`numpy.polyval`.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["instability", "is_stable", "polyval", "roots_batch"]
+__all__ = [
+    "companion_roots",
+    "instability",
+    "is_stable",
+    "polyval",
+    "polyval_rows",
+    "roots_batch",
+]
 
 
 def polyval(coeffs: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
@@ -32,6 +41,50 @@ def polyval(coeffs: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
     for j in range(c.shape[-1]):
         acc = acc * xv + c[..., j][expand]
     return acc
+
+
+def polyval_rows(coeffs: ArrayLike, x: ArrayLike) -> NDArray[np.complex128]:
+    """Row-wise Horner evaluation: polynomial ``coeffs[i]`` at the points ``x[i]``.
+
+    ``coeffs`` has shape ``(M, n + 1)`` and ``x`` shape ``(M, P)``; the result is ``(M, P)``
+    (:func:`polyval` instead evaluates every polynomial at the same points).
+
+    Examples
+    --------
+    >>> polyval_rows([[1.0, 0.0, -1.0], [0.0, 1.0, 1.0]], [[2.0, 3.0], [2.0, 3.0]]).real.tolist()
+    [[3.0, 8.0], [3.0, 4.0]]
+    """
+    c = np.asarray(coeffs, dtype=float)
+    xv = np.asarray(x)
+    out = np.zeros(xv.shape, dtype=complex)
+    for k in range(c.shape[1]):
+        out = out * xv + c[:, k][:, None]
+    return out
+
+
+def companion_roots(tails: ArrayLike) -> NDArray[Any]:
+    """Roots of monic polynomials, one batched eigenvalue call on their companion matrices.
+
+    Row ``(t_1, ..., t_n)`` of ``tails`` is the polynomial ``x^n + t_1 x^(n-1) + ... + t_n``
+    (the coefficients after the leading 1); the result has shape ``(M, n)``, each row in the
+    order :func:`numpy.linalg.eigvals` gives (as :func:`numpy.roots` does one by one).  Like
+    ``eigvals`` it is of real dtype when every root of every row is real.
+
+    Examples
+    --------
+    >>> np.sort(companion_roots([[-3.0, 2.0], [0.0, -4.0]]), axis=1).round(12).tolist()
+    [[1.0, 2.0], [-2.0, 2.0]]
+    """
+    t = np.atleast_2d(np.asarray(tails, dtype=float))
+    m, n = t.shape
+    if n == 0:
+        return np.zeros((m, 0), dtype=complex)
+    comp = np.zeros((m, n, n))
+    comp[:, 0, :] = -t
+    if n > 1:
+        idx = np.arange(n - 1)
+        comp[:, idx + 1, idx] = 1.0
+    return np.linalg.eigvals(comp)
 
 
 def roots_batch(coeffs: ArrayLike) -> NDArray[np.complex128]:
@@ -56,12 +109,7 @@ def roots_batch(coeffs: ArrayLike) -> NDArray[np.complex128]:
     full = np.abs(lead) > 1e-300 * np.maximum(scale, 1e-300)
     if np.any(full):
         cf = c[full]
-        comp = np.zeros((cf.shape[0], n, n))
-        comp[:, 0, :] = -cf[:, 1:] / cf[:, :1]
-        if n > 1:
-            idx = np.arange(n - 1)
-            comp[:, idx + 1, idx] = 1.0
-        out[full] = np.linalg.eigvals(comp)
+        out[full] = companion_roots(cf[:, 1:] / cf[:, :1])
     for i in np.flatnonzero(~full):
         row = np.trim_zeros(c[i], "f")
         if row.size > 1:

@@ -22,13 +22,19 @@ overflow).  Beyond it :func:`check_terms` raises :class:`~intervalsysid.errors.I
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
 from intervalsysid.interval._poly import roots_batch
-from intervalsysid.interval.family import AffineFamily, AffinePolynomial, Domain
+
+if TYPE_CHECKING:
+    # Annotations only: family.py imports this module (AffineFamily.frequency_response), so
+    # new polynomials and families are made with dataclasses.replace, never by name.
+    from intervalsysid.interval.family import AffineFamily, AffinePolynomial, Domain
 
 __all__ = [
     "TERM_LIMIT",
@@ -58,6 +64,7 @@ def root_bound(poly: AffinePolynomial, rho: float = 1.0) -> float:
 
     Examples
     --------
+    >>> from intervalsysid.interval.family import AffinePolynomial
     >>> round(root_bound(AffinePolynomial([1.0, 0.0, -4.0])), 12)  # roots +-2
     2.828427124746
     """
@@ -146,6 +153,7 @@ def scale_polynomial(poly: AffinePolynomial, w0: float, n: int | None = None) ->
 
     Examples
     --------
+    >>> from intervalsysid.interval.family import AffinePolynomial
     >>> p = AffinePolynomial([1.0, 110.0, 1000.0], [[0.0, 10.0, 0.0]], [-1.0], [1.0])
     >>> q = scale_polynomial(p, 10.0)
     >>> q.nominal.tolist(), q.basis.tolist()
@@ -154,11 +162,10 @@ def scale_polynomial(poly: AffinePolynomial, w0: float, n: int | None = None) ->
     deg = poly.degree if n is None else n
     if w0 == 1.0:
         return poly
-    return AffinePolynomial(
-        scale_coefficients(poly.nominal, w0, deg),
-        scale_coefficients(poly.basis, w0, deg),
-        poly.lower,
-        poly.upper,
+    return replace(
+        poly,
+        nominal=scale_coefficients(poly.nominal, w0, deg),
+        basis=scale_coefficients(poly.basis, w0, deg),
     )
 
 
@@ -170,6 +177,7 @@ def frequency_scaled(family: AffineFamily) -> tuple[AffineFamily, float]:
 
     Examples
     --------
+    >>> from intervalsysid.interval.family import AffineFamily
     >>> fam = AffineFamily.from_dict({"domain": "s", "numerator": [1000.0],
     ...                               "denominator": [1.0, 110.0, 1000.0]})
     >>> scaled, w0 = frequency_scaled(fam)
@@ -184,7 +192,8 @@ def frequency_scaled(family: AffineFamily) -> tuple[AffineFamily, float]:
     n = family.denominator.degree
     num = scale_polynomial(family.numerator, w0, n)
     den = scale_polynomial(family.denominator, w0, n)
-    return AffineFamily("s", None, num, den, family.name, family.description), w0
+    # Domain "s", dt None (an "s" family has none), name and description carried over.
+    return replace(family, numerator=num, denominator=den), w0
 
 
 def scaled_roots(coefficients: ArrayLike, domain: Domain) -> NDArray[np.complex128]:
@@ -240,6 +249,7 @@ def check_terms(
 
     Examples
     --------
+    >>> from intervalsysid.interval.family import AffinePolynomial
     >>> p = AffinePolynomial([1.0] + [0.0] * 29 + [1.0])
     >>> check_terms([p], 1e3, "root clusters", "s")
     >>> check_terms([p], 1e4, "root clusters", "s")  # doctest: +ELLIPSIS

@@ -1,7 +1,7 @@
 """Magnitude and phase envelopes of an interval family's frequency response.
 
 At each frequency the numerator and denominator value sets are independent zonotopes
-(:mod:`~intervalsysid.interval.valueset`), so, exactly (ALGORITHM.md section 8; Fig. 7 of
+(:mod:`~intervalsysid.interval.valueset`), so, exactly (docs/method.md, section 9; Fig. 7 of
 the paper):
 
 * ``max |G| = max |N| / min |D|`` and ``min |G| = min |N| / max |D|``;
@@ -36,6 +36,7 @@ from intervalsysid.errors import InputError
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled, scaled_roots
 from intervalsysid.interval.family import AffineFamily
+from intervalsysid.interval.poles import continuous_pole
 from intervalsysid.interval.valueset import value_set
 from intervalsysid.jsonutil import float_list
 
@@ -390,8 +391,7 @@ def default_frequency_grid(family: AffineFamily, n: int = 1000) -> NDArray[np.fl
     roots = roots[np.isfinite(roots)]
     if family.domain == "z":
         assert family.dt is not None
-        with np.errstate(divide="ignore"):
-            s = np.log(roots[roots != 0]) / family.dt
+        s = continuous_pole(roots[roots != 0], "z", family.dt)
         f_hi = 0.5 / family.dt
     else:
         s = roots

@@ -7,7 +7,7 @@ A family is ``G(x) = N(x, a) / D(x, b)`` with
 
 the two boxes independent, ``x`` the variable of the domain (``z`` or ``s``).  Polynomials are
 coefficient arrays in *descending* powers, as in :func:`numpy.polyval`.  This is the format of
-ALGORITHM.md section 5 (structures 1 and 2; structure 1 has unit-vector bases).
+docs/method.md, section 6 (structures 1 and 2; structure 1 has unit-vector bases).
 
 Everything a user can get wrong in a hand-written family raises
 :class:`~intervalsysid.errors.InputError` with a one-line message naming the problem and the fix.
@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
 from intervalsysid.interval._poly import polyval
+from intervalsysid.interval._scaling import check_terms, frequency_scaled
 from intervalsysid.jsonutil import read_json_file
 
 __all__ = [
@@ -64,7 +65,9 @@ MAX_BASIS = 5000
 
 
 def _readonly(array: NDArray[Any]) -> NDArray[Any]:
-    out = np.array(array, dtype=float, copy=True)
+    # C order always: the same coefficients give the same sums to the last bit, however
+    # the array was built (a transposed basis sums in another order otherwise).
+    out = np.array(array, dtype=float, copy=True, order="C")
     out.setflags(write=False)
     return out
 
@@ -525,11 +528,6 @@ class AffineFamily:
         family's ``w0``, see :mod:`._scaling`): the same quotient, without overflow for high
         orders.
         """
-        from intervalsysid.interval._scaling import (  # lazy: _scaling imports this module
-            check_terms,
-            frequency_scaled,
-        )
-
         fam, w0 = frequency_scaled(self)
         num, den = fam.member(a, b)
         x = self.points(frequency_hz) / w0
@@ -605,14 +603,13 @@ class AffineFamily:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary in the family format."""
-        out: dict[str, Any] = {
-            "domain": self.domain,
-            "dt": self.dt,
-            "numerator": self.numerator.to_dict(),
-            "denominator": self.denominator.to_dict(),
-        }
-        if self.name is not None:
-            out["name"] = self.name
+        out: dict[str, Any] = {} if self.name is None else {"name": self.name}
+        out.update(
+            domain=self.domain,
+            dt=self.dt,
+            numerator=self.numerator.to_dict(),
+            denominator=self.denominator.to_dict(),
+        )
         if self.description is not None:
             out["description"] = self.description
         return out

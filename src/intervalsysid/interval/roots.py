@@ -425,6 +425,9 @@ def _to_s(x: NDArray[np.complex128], domain: Domain, dt: float | None) -> NDArra
     if domain == "s":
         return x
     assert dt is not None
+    # Not poles.continuous_pole: that is numpy's complex division (each part times 1 / dt),
+    # this divides each part by dt; the two differ in the last bit for about 40 % of the
+    # points (and _ranges takes np.abs, not hypot).  Kept so that the ranges stay bit-for-bit.
     with np.errstate(divide="ignore"):
         ln = np.log(np.asarray(x, dtype=complex))
     # Real and imaginary parts apart: a complex division would turn log(0) = -inf into nan.

@@ -1,22 +1,38 @@
-"""Per-frequency realisations: the least-squares realisation ``R`` and Eq. 12-19."""
+"""Per-frequency realizations: the least-squares realization ``R`` and Eq. 12-19."""
 
+from .._deprecated import aliases
 from .lsfit import (
     WEIGHTINGS,
-    RealisationProblem,
-    realisation_problem,
-    realise,
-    realise_points,
-    realise_points_full,
+    RealizationProblem,
+    realization_problem,
+    realize,
+    realize_at_points,
+    realize_at_points_full,
 )
-from .points import PointRealisations, realise_chosen_points
+from .points import PointRealizations, realize_chosen_points, realize_points
 
 __all__ = [
     "WEIGHTINGS",
-    "PointRealisations",
-    "RealisationProblem",
-    "realisation_problem",
-    "realise",
-    "realise_chosen_points",
-    "realise_points",
-    "realise_points_full",
+    "PointRealizations",
+    "RealizationProblem",
+    "realization_problem",
+    "realize",
+    "realize_at_points",
+    "realize_at_points_full",
+    "realize_chosen_points",
+    "realize_points",
 ]
+
+__getattr__ = aliases(
+    __name__,
+    {
+        "PointRealisations": "PointRealizations",
+        "RealisationProblem": "RealizationProblem",
+        "realisation_problem": "realization_problem",
+        "realise": "realize",
+        "realise_chosen_points": "realize_chosen_points",
+        "realise_points": "realize_at_points",
+        "realise_points_full": "realize_at_points_full",
+    },
+    globals(),
+)

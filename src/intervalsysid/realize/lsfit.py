@@ -1,4 +1,4 @@
-"""The least-squares transfer-function realisation ``R`` of a spectrum (ALGORITHM.md s. 4).
+"""The least-squares realization ``R`` of a spectrum (docs/method.md, section 5).
 
 ``R(ghat) = argmin_p sum_k w_k^2 |ghat(z_k) D(z_k; p) - N(z_k; p)|^2`` over real ``p`` with
 ``D`` monic: Levy's linearised form of Eq. 17 (``w_k = 1``), or with the
@@ -23,7 +23,7 @@ non-zero in those two rows only.  With ``A0 S = Q R`` (one factorisation for all
 and ``M^-1`` follows from Woodbury's identity with a 4 x 4 solve
 (``M^-1 = I - W (C + W^T W)^-1 W^T``, ``W = [V, V']``, ``C = diag(-1, -1, 1, 1)``).  The
 cost per point is ``O(n_p^2)`` against ``O(N_s n_p^2)`` for a fresh solve;
-:func:`realise_points_full` does the fresh solves, for tests and benchmarks.
+:func:`realize_at_points_full` does the fresh solves, for tests and benchmarks.
 """
 
 from __future__ import annotations
@@ -34,15 +34,16 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
+from .._deprecated import aliases
 from ..errors import InputError
 
 __all__ = [
     "WEIGHTINGS",
-    "RealisationProblem",
-    "realisation_problem",
-    "realise",
-    "realise_points",
-    "realise_points_full",
+    "RealizationProblem",
+    "realization_problem",
+    "realize",
+    "realize_at_points",
+    "realize_at_points_full",
     "regression",
 ]
 
@@ -105,7 +106,7 @@ def _scaled_qr(A: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     return scale, Q, R
 
 
-def realise(
+def realize(
     ghat: ArrayLike,
     z: ArrayLike,
     order: int,
@@ -134,7 +135,7 @@ def realise(
     --------
     >>> z = np.exp(1j * np.linspace(0, np.pi, 50))
     >>> g = (0.3 * z + 0.1) / (z**2 - 1.2 * z + 0.5)
-    >>> np.round(realise(g, z, 2, 1), 12).tolist()
+    >>> np.round(realize(g, z, 2, 1), 12).tolist()
     [-1.2, 0.5, 0.3, 0.1]
     """
     zz = np.asarray(z, dtype=complex)
@@ -145,7 +146,7 @@ def realise(
 
 
 @dataclass(frozen=True)
-class RealisationProblem:
+class RealizationProblem:
     """The nominal least-squares problem of ``R``, factorised once for all points.
 
     Attributes
@@ -191,15 +192,15 @@ class RealisationProblem:
         return float(np.linalg.cond(self.R))
 
 
-def realisation_problem(
+def realization_problem(
     z: ArrayLike, num0: ArrayLike, den0: ArrayLike, weighting: str = "levy"
-) -> RealisationProblem:
+) -> RealizationProblem:
     """Set up and factorise the nominal problem ``R(g(z, p0))``.
 
     Examples
     --------
     >>> z = np.exp(1j * np.linspace(0, np.pi, 50))
-    >>> prob = realisation_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5], "sk")
+    >>> prob = realization_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5], "sk")
     >>> prob.p0.tolist()
     [-1.2, 0.5, 0.3, 0.1]
     """
@@ -213,7 +214,7 @@ def realisation_problem(
     A, _ = regression(g0, zz, m, M, w)
     scale, Q, R = _scaled_qr(A)
     del A  # the full re-solves rebuild it: it is as large as Q
-    return RealisationProblem(
+    return RealizationProblem(
         z=zz,
         order=m,
         num_degree=M,
@@ -229,7 +230,7 @@ def realisation_problem(
 
 
 def _perturbation(
-    problem: RealisationProblem, indices: NDArray[np.int64], deltas: NDArray[np.complex128]
+    problem: RealizationProblem, indices: NDArray[np.int64], deltas: NDArray[np.complex128]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Scaled row change ``F S`` (N_p, 2, n_p) and residual ``r`` (N_p, 2) per point."""
     m = problem.order
@@ -248,7 +249,7 @@ def _perturbation(
 
 
 def _check_points(
-    problem: RealisationProblem, indices: ArrayLike, deltas: ArrayLike
+    problem: RealizationProblem, indices: ArrayLike, deltas: ArrayLike
 ) -> tuple[NDArray[np.int64], NDArray[np.complex128]]:
     idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
     dl = np.atleast_1d(np.asarray(deltas, dtype=complex))
@@ -259,14 +260,14 @@ def _check_points(
     return idx, dl
 
 
-def realise_points(
-    problem: RealisationProblem, indices: ArrayLike, deltas: ArrayLike
+def realize_at_points(
+    problem: RealizationProblem, indices: ArrayLike, deltas: ArrayLike
 ) -> NDArray[np.float64]:
     """``R(ghat^gamma) - p0`` for many one-point changes, by low-rank updates (Eq. 12-13).
 
     Parameters
     ----------
-    problem : RealisationProblem
+    problem : RealizationProblem
     indices : array_like of int
         The points ``i_gamma``.
     deltas : array_like of complex
@@ -281,9 +282,9 @@ def realise_points(
     Examples
     --------
     >>> z = np.exp(1j * np.linspace(0, np.pi, 40))
-    >>> prob = realisation_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5])
-    >>> fast = realise_points(prob, [5, 9], [1e-3j, 2e-3])
-    >>> full = realise_points_full(prob, [5, 9], [1e-3j, 2e-3])
+    >>> prob = realization_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5])
+    >>> fast = realize_at_points(prob, [5, 9], [1e-3j, 2e-3])
+    >>> full = realize_at_points_full(prob, [5, 9], [1e-3j, 2e-3])
     >>> bool(np.allclose(fast, full, rtol=1e-10, atol=0))
     True
     """
@@ -314,14 +315,22 @@ def realise_points(
     if not np.all(ok):
         # A point that alone determines a direction of the nominal fit: solve it afresh.
         bad = np.flatnonzero(~ok)
-        out[bad] = realise_points_full(problem, idx[bad], dl[bad])
+        out[bad] = realize_at_points_full(problem, idx[bad], dl[bad])
     return out
 
 
-def realise_points_full(
-    problem: RealisationProblem, indices: ArrayLike, deltas: ArrayLike
+def realize_at_points_full(
+    problem: RealizationProblem, indices: ArrayLike, deltas: ArrayLike
 ) -> NDArray[np.float64]:
-    """The same as :func:`realise_points`, solving each perturbed problem from scratch."""
+    """The same as :func:`realize_at_points`, solving each perturbed problem from scratch.
+
+    Examples
+    --------
+    >>> z = np.exp(1j * np.linspace(0, np.pi, 40))
+    >>> prob = realization_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5])
+    >>> realize_at_points_full(prob, [5], [1e-3j]).shape
+    (1, 4)
+    """
     idx, dl = _check_points(problem, indices, deltas)
     Ns = problem.n_points
     F, r = _perturbation(problem, idx, dl)
@@ -340,3 +349,16 @@ def realise_points_full(
         Qk, Rk = np.linalg.qr(A)
         out[k] = problem.scale * sla.solve_triangular(Rk, Qk.T @ rhs, check_finite=False)
     return out
+
+
+__getattr__ = aliases(
+    __name__,
+    {
+        "RealisationProblem": "RealizationProblem",
+        "realisation_problem": "realization_problem",
+        "realise": "realize",
+        "realise_points": "realize_at_points",
+        "realise_points_full": "realize_at_points_full",
+    },
+    globals(),
+)

@@ -18,21 +18,44 @@ no unique solution: it is skipped and reported, never returned as NaN.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .lsfit import RealisationProblem, realise_points, realise_points_full
+from .._deprecated import aliases
+from ..errors import InputError
+from .lsfit import (
+    WEIGHTINGS,
+    RealizationProblem,
+    realization_problem,
+    realize,
+    realize_at_points,
+    realize_at_points_full,
+)
 
-__all__ = ["PointRealisations", "realise_chosen_points"]
+if TYPE_CHECKING:
+    from ..identify.nominal import NominalModel
+    from ..selection import Selection
+    from ..spectrum import ErrorSpectrum
+
+__all__ = [
+    "REALIZATION_CONDITION_LIMIT",
+    "PointRealizations",
+    "realize_chosen_points",
+    "realize_points",
+]
+
+REALIZATION_CONDITION_LIMIT = 1e10
+"""Above this condition number of the scaled problem of ``R``, its results are rounding."""
 
 # |det| of the 2 x 2 system of Eq. 17 below this fraction of |c1| |c2| counts as singular.
 _SINGULAR = 1e-10
 
 
-@dataclass(frozen=True)
-class PointRealisations:
+@dataclass(frozen=True, repr=False)
+class PointRealizations:
     """The realised models of Eq. 12-19, one row per kept point (ascending frequency).
 
     Attributes
@@ -58,6 +81,14 @@ class PointRealisations:
         ``{"index", "frequency_hz", "reason"}`` for points dropped.
     method : str
         ``"low-rank"`` or ``"full"``.
+    weighting : str
+        Of ``R`` (``"levy"`` or ``"sk"``); set by :func:`realize_points`.
+    condition : float
+        Condition number of the scaled nominal problem of ``R``; set by
+        :func:`realize_points`.
+    nominal_refit_error : float
+        ``max |R(g(z, p0)) - p0| / |p0|``, an identity of the method (rounding level); set
+        by :func:`realize_points`.
     """
 
     indices: NDArray[np.int64]
@@ -74,14 +105,52 @@ class PointRealisations:
     fit_error: NDArray[np.float64]
     skipped: list[dict[str, object]] = field(default_factory=list)
     method: str = "low-rank"
+    weighting: str = ""
+    condition: float = float("nan")
+    nominal_refit_error: float = float("nan")
 
     @property
     def n_points(self) -> int:
         return int(self.indices.size)
 
+    @property
+    def warnings(self) -> list[str]:
+        """What a user must know before trusting the realized parameter errors."""
+        out = [f"point {sk['frequency_hz']:.4g} Hz skipped: {sk['reason']}" for sk in self.skipped]
+        if self.condition > REALIZATION_CONDITION_LIMIT:
+            out.append(
+                f"the realisation least squares is ill conditioned (condition "
+                f"{self.condition:.1e} > {REALIZATION_CONDITION_LIMIT:.0e}): the realised "
+                "parameter errors are dominated by rounding; use a lower --order"
+            )
+        if self.nominal_refit_error > 1e-6:
+            out.append(
+                f"the realisation problem is badly conditioned (R(nominal) returns p0 only to "
+                f"{self.nominal_refit_error:.1e} relative): the parameter errors carry that "
+                "much noise"
+            )
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        if not self.n_points:
+            return "no realized points"
+        lines = [
+            f"{self.n_points} realized models ({self.weighting or '?'} weighting, "
+            f"{self.method}), exact fit to {np.max(self.fit_error):.1e}",
+            f"|dg_perp|/|g_e| median {np.median(self.perp_ratio):.3f}, R(nominal) = p0 to "
+            f"{self.nominal_refit_error:.1e}, condition {self.condition:.1e}",
+        ]
+        if self.skipped:
+            lines.append(f"{len(self.skipped)} point(s) skipped (singular Eq. 17)")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<PointRealizations: {self.summary().splitlines()[0]}>"
+
 
 def _polys(
-    problem: RealisationProblem, dp: NDArray[np.float64], z: NDArray[np.complex128]
+    problem: RealizationProblem, dp: NDArray[np.float64], z: NDArray[np.complex128]
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """``Delta D(z)`` and ``Delta N(z)`` of parameter changes ``dp`` (row-wise)."""
     m = problem.order
@@ -91,18 +160,18 @@ def _polys(
     return dD, dN
 
 
-def realise_chosen_points(
-    problem: RealisationProblem,
+def realize_chosen_points(
+    problem: RealizationProblem,
     indices: NDArray[np.int64],
     g_e: NDArray[np.complex128],
     frequency_hz: NDArray[np.float64],
     method: str = "low-rank",
-) -> PointRealisations:
+) -> PointRealizations:
     """Eq. 12-19 at every chosen point.
 
     Parameters
     ----------
-    problem : RealisationProblem
+    problem : RealizationProblem
         The nominal problem (its weighting decides ``R``).
     indices : ndarray of int
         Chosen DFT indices ``i_gamma``.
@@ -115,19 +184,19 @@ def realise_chosen_points(
 
     Returns
     -------
-    PointRealisations
+    PointRealizations
 
     Examples
     --------
     >>> z = np.exp(1j * np.linspace(0, np.pi, 60))
-    >>> from intervalsysid.realize.lsfit import realisation_problem
-    >>> prob = realisation_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5])
+    >>> from intervalsysid.realize.lsfit import realization_problem
+    >>> prob = realization_problem(z, [0.3, 0.1], [1.0, -1.2, 0.5])
     >>> ge = np.zeros(60, complex); ge[[10, 20]] = [0.01 + 0.02j, -0.03j]
-    >>> res = realise_chosen_points(prob, np.array([10, 20]), ge, np.arange(60.0))
+    >>> res = realize_chosen_points(prob, np.array([10, 20]), ge, np.arange(60.0))
     >>> bool(np.all(res.fit_error < 1e-10))
     True
     """
-    solve = {"low-rank": realise_points, "full": realise_points_full}.get(method)
+    solve = {"low-rank": realize_at_points, "full": realize_at_points_full}.get(method)
     if solve is None:
         raise ValueError(f"unknown method {method!r}")
     idx = np.asarray(indices, dtype=np.int64)
@@ -177,7 +246,7 @@ def realise_chosen_points(
         for k in np.flatnonzero(bad)
     ]
     keep = ~bad
-    return PointRealisations(
+    return PointRealizations(
         indices=idx[keep],
         frequency_hz=freqs[keep],
         delta_p1=dp1[keep],
@@ -193,3 +262,61 @@ def realise_chosen_points(
         skipped=skipped,
         method=method,
     )
+
+
+def realize_points(
+    spectrum: ErrorSpectrum,
+    selection: Selection,
+    nominal: NominalModel,
+    weighting: str = "sk",
+) -> PointRealizations:
+    """The realization stage: one exactly fitting model per chosen point (Eq. 12-19).
+
+    Sets up and factorises the nominal least-squares problem of ``R`` (with ``weighting``),
+    checks the identity ``R(g(z, p0)) = p0``, and realizes every chosen point with
+    :func:`realize_chosen_points`.
+
+    Raises
+    ------
+    InputError
+        Unknown weighting, or no chosen point could be realized.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> from intervalsysid.identify.nominal import identify_nominal
+    >>> from intervalsysid.spectrum import error_spectrum
+    >>> from intervalsysid.selection import choose_frequencies
+    >>> data = minimast.generate(seed=0).data
+    >>> nominal = identify_nominal(data, 6, num_degree=5)
+    >>> spec = error_spectrum(data, nominal)
+    >>> sel = choose_frequencies(spec, 5e-8, modes=nominal.modes)
+    >>> pts = realize_points(spec, sel, nominal)
+    >>> pts.n_points == sel.n_points, bool(pts.nominal_refit_error < 1e-9)
+    (True, True)
+    """
+    if weighting not in WEIGHTINGS:
+        raise InputError(f"unknown weighting '{weighting}': use one of {', '.join(WEIGHTINGS)}")
+    num0 = nominal.num[0, 0]
+    problem = realization_problem(spectrum.z, num0, nominal.den, weighting)
+    refit = realize(spectrum.g0, spectrum.z, problem.order, problem.num_degree, problem.weights)
+    refit_error = float(np.max(np.abs(refit - problem.p0) / np.abs(problem.p0)))
+    points = realize_chosen_points(problem, selection.indices, spectrum.g_e, spectrum.frequency_hz)
+    if points.n_points == 0:
+        raise InputError(
+            "no chosen frequency point could be realised (every 2 x 2 system of Eq. 17 was "
+            "singular): choose other ranges"
+        )
+    return replace(
+        points,
+        weighting=weighting,
+        condition=problem.condition,
+        nominal_refit_error=refit_error,
+    )
+
+
+__getattr__ = aliases(
+    __name__,
+    {"PointRealisations": "PointRealizations", "realise_chosen_points": "realize_chosen_points"},
+    globals(),
+)

@@ -19,7 +19,7 @@ from ..errors import InputError
 
 if TYPE_CHECKING:
     from ..families.bound import NonparametricBound
-    from ..pipeline import QuantifyResult
+    from ..results import QuantifyResult
 
 __all__ = [
     "export_mat",
@@ -43,11 +43,11 @@ def family_members_to_control(
     ``members="vertices"`` gives every vertex of the joint box (refused when there are too
     many: a 12-parameter box has 4096); ``"sample"`` gives ``n`` seeded uniform members.
     """
-    from ..interval import AffineFamily, to_control
+    from ..interval import to_control
 
     if name not in result.families:
         raise InputError(f"no family '{name}': choose one of {', '.join(result.families)}")
-    family = AffineFamily.from_dict(result.families[name].to_dict())
+    family = result.families[name]
     return to_control(family, members=members, n=n, seed=seed)  # type: ignore[arg-type]
 
 
@@ -75,21 +75,22 @@ def mat_contents(result: QuantifyResult) -> dict[str, Any]:
             "D": nom.D,
             "num": nom.num[0, 0],
             "den": nom.den,
-            "num_s": result.families["continuous_structure1"].num0,
-            "den_s": result.families["continuous_structure1"].den0,
+            "num_s": result.structures.continuous_nominal[0],
+            "den_s": result.structures.continuous_nominal[1],
         },
     }
     for name, fam in result.families.items():
+        num, den = fam.numerator, fam.denominator
         out[name] = {
             "domain": fam.domain,
-            "num_nominal": fam.num0,
-            "num_basis": fam.num_basis,
-            "num_lower": fam.num_lower,
-            "num_upper": fam.num_upper,
-            "den_nominal": fam.den0,
-            "den_basis": fam.den_basis,
-            "den_lower": fam.den_lower,
-            "den_upper": fam.den_upper,
+            "num_nominal": num.nominal,
+            "num_basis": num.basis,
+            "num_lower": num.lower,
+            "num_upper": num.upper,
+            "den_nominal": den.nominal,
+            "den_basis": den.basis,
+            "den_lower": den.lower,
+            "den_upper": den.upper,
         }
     b = result.nonparametric
     if b is not None:

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
-    from ..pipeline import QuantifyResult
+    from ..results import QuantifyResult
 
 __all__ = [
     "FORMATS",
@@ -210,7 +210,7 @@ def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") 
     analysis = result.analysis[family]
     m = result.nominal.order
     p0 = result.nominal.parameters()
-    rows = result.realisations.delta_p
+    rows = result.realizations.delta_p
     if family.startswith("continuous"):
         from ..families.continuous import bilinear_deltas
 

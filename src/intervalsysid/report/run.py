@@ -1,21 +1,57 @@
-"""All figures of a run, written into its output folder."""
+"""All figures of a run, written into its output folder (in parallel where it helps)."""
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .._workers import init_worker
+from ..parallel import default_jobs, process_pool, run_tasks, worker_state
 from .figures import cluster_figure, envelope_figure, error_figure, noise_figure, save_figure
 
 if TYPE_CHECKING:
-    from ..pipeline import QuantifyResult
+    from ..results import QuantifyResult
 
-__all__ = ["write_run_figures"]
+__all__ = ["figure_jobs", "write_run_figures"]
+
+
+def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None) -> list[str]:
+    """The names of a run's figures, in the order they are drawn.
+
+    ``error`` (Figs. 4, 6), ``noise`` (Fig. 5, with a benchmark), ``envelope_<family>`` for
+    the discrete families (Fig. 7), ``clusters_<family>`` for structure 2 and the
+    calibrated families (Fig. 8; the structure-1 clusters are in the record and the
+    report's tables).
+    """
+    names = ["error"]
+    if benchmark and "noise" in benchmark:
+        names.append("noise")
+    names += [f"envelope_{n}" for n in result.analysis if n.startswith("discrete")]
+    names += [f"clusters_{n}" for n in result.analysis if n.endswith(("structure2", "calibrated"))]
+    return names
+
+
+def draw_figure(
+    result: QuantifyResult, benchmark: dict[str, Any] | None, folder: Path, name: str
+) -> str:
+    """Draw the figure ``name`` of :func:`figure_jobs` into ``folder`` (PNG and SVG)."""
+    bench = benchmark or {}
+    if name == "error":
+        fig = error_figure(result, bench.get("actual_response"))
+    elif name == "noise":
+        fig = noise_figure(result.spectrum.frequency_hz, *bench["noise"])
+    elif name.startswith("envelope_"):
+        fig = envelope_figure(result, name.removeprefix("envelope_"))
+    else:
+        fig = cluster_figure(result, name.removeprefix("clusters_"))
+    save_figure(fig, Path(folder) / name)
+    return name
+
+
+def _draw_in_worker(name: str) -> str:
+    st = worker_state("figures")
+    return draw_figure(st["result"], st["benchmark"], st["folder"], name)
 
 
 def write_run_figures(
@@ -23,6 +59,8 @@ def write_run_figures(
     result: QuantifyResult,
     benchmark: dict[str, Any] | None = None,
     progress: Callable[[str], None] | None = None,
+    jobs: int | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Path]:
     """Write the Figs. 4-8 analogs (PNG and SVG) into ``folder``; returns name -> PNG path.
 
@@ -34,59 +72,41 @@ def write_run_figures(
         ``{"actual_response": g on the spectrum's grid, "noise": (noise_free, from_process,
         measurement)}`` for a benchmark with a known actual system.
     progress : callable, optional
-        Called with each figure's name before it is drawn.
+        Called with each figure's name once it is drawn.
+    jobs : int, optional
+        Processes of a pool made for the figures (default: up to 4 of the machine's cores;
+        1 draws here).  Drawing is most of the time of a run.
+    executor : concurrent.futures.Executor, optional
+        Where to draw instead (the result travels with each task).
     """
     folder = Path(folder)
-    bench = benchmark or {}
-    jobs: list[tuple[str, Callable[[], Any]]] = [
-        ("error", lambda: error_figure(result, bench.get("actual_response")))
-    ]
-    if "noise" in bench:
-        jobs.append(("noise", lambda: noise_figure(result.spectrum.frequency_hz, *bench["noise"])))
-    for name in result.analysis:
-        if name.startswith("discrete"):
-            jobs.append((f"envelope_{name}", lambda n=name: envelope_figure(result, n)))
-    # Fig. 8 is drawn for structure 2 (as in the paper, z and s) and the calibrated families;
-    # the structure-1 clusters are in the record and the report's tables.
-    for name in result.analysis:
-        if name.endswith(("structure2", "calibrated")):
-            jobs.append((f"clusters_{name}", lambda n=name: cluster_figure(result, n)))
-    out = {name: folder / f"{name}.png" for name, _ in jobs}
-    workers = min(os.cpu_count() or 1, len(jobs), 4)
-    if workers > 1 and "fork" in mp.get_all_start_methods():
-        # Drawing is most of the time of a run: spread it over the cores.  Forked workers
-        # see the jobs (closures over the result) without pickling them.
-        global _JOBS
-        _JOBS = [(name, make, folder) for name, make in jobs]
-        pool = ProcessPoolExecutor(
-            workers,
-            mp_context=mp.get_context("fork"),
-            initializer=init_worker,
-            initargs=(os.getpid(),),
-        )
-        try:
-            for name in pool.map(_draw, range(len(jobs))):
-                if progress is not None:
-                    progress(name)
-        except BaseException:
-            # Ctrl-C or a failure: drop the queued figures, let the running ones end.
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
-        finally:
-            _JOBS = []
-        pool.shutdown(wait=True)
-        return out
-    for name, make in jobs:
+    names = figure_jobs(result, benchmark)
+    out = {name: folder / f"{name}.png" for name in names}
+
+    def step(name: str) -> None:
         if progress is not None:
             progress(name)
-        save_figure(make(), folder / name)
+
+    if executor is not None:
+        tasks = [(result, benchmark, folder, name) for name in names]
+        done = run_tasks(draw_figure, tasks, executor)
+        for name in done:
+            step(name)
+        return out
+    workers = min(jobs or min(default_jobs(), 4), len(names))
+    if workers > 1:
+        state = {"result": result, "benchmark": benchmark, "folder": folder}
+        with process_pool(workers, {"figures": state}) as pool:
+            futures = [pool.submit(_draw_in_worker, name) for name in names]
+            try:
+                for f in futures:
+                    step(f.result())
+            except BaseException:
+                # Ctrl-C or a failure: drop the queued figures, let the running ones end.
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
+        return out
+    for name in names:
+        draw_figure(result, benchmark, folder, name)
+        step(name)
     return out
-
-
-_JOBS: list[tuple[str, Callable[[], Any], Path]] = []
-
-
-def _draw(index: int) -> str:
-    name, make, folder = _JOBS[index]
-    save_figure(make(), folder / name)
-    return name

@@ -1,0 +1,355 @@
+"""Run folders, written by the library: what ``identify``, ``run``, ``demo`` and ``analyze``
+write, from Python as from the command line.
+
+:func:`write_run` writes, into a claimed output folder (``docs/reliability.md``, "Output
+folders": refused if it holds anything but an earlier result, atomic, signal-safe):
+
+- ``settings.toml``: every setting as resolved, so that ``--config settings.toml``
+  repeats the run;
+- ``result.json`` (``docs/result-schema.md``) and, for long records, ``spectra.npz``;
+- for ``run`` and ``demo``: the figures (PNG and SVG), ``report.html`` and ``model.mat``;
+  for the demo also ``data.csv``;
+- the manifest ``.intervalsysid``.
+
+:func:`write_analysis` writes what ``analyze`` writes.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from concurrent.futures import Executor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .config import dump_toml
+from .outputs import OutputFolder, claim_output_dir, safe_stem, write_json
+from .results import IdentifyResult, QuantifyResult
+from .settings import (
+    BenchmarkSettings,
+    DataSettings,
+    IdentifySettings,
+    UncertaintySettings,
+    cli_fields,
+)
+
+if TYPE_CHECKING:
+    from .examples.demo import DemoRun
+    from .interval import Controller, FamilyAnalysis
+
+__all__ = [
+    "RunSettings",
+    "figure_count",
+    "printable",
+    "settings_used",
+    "write_analysis",
+    "write_run",
+]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Everything a run was asked to do, for its ``settings.toml`` and ``result.json``.
+
+    Attributes
+    ----------
+    identify : IdentifySettings
+    uncertainty : UncertaintySettings, optional
+        None for ``identify``.
+    data : DataSettings, optional
+        None for the benchmark.
+    benchmark : BenchmarkSettings, optional
+        The demo's record.
+    auto_ranges : bool
+        Whether ``--auto-ranges`` was given (recorded as given; the ranges are chosen
+        around the modes whenever ``uncertainty.ranges`` is None).
+    """
+
+    identify: IdentifySettings
+    uncertainty: UncertaintySettings | None = None
+    data: DataSettings | None = None
+    benchmark: BenchmarkSettings | None = None
+    auto_ranges: bool = False
+
+    @property
+    def command(self) -> str:
+        """The command these settings belong to."""
+        if self.benchmark is not None:
+            return "demo minimast"
+        return "identify" if self.uncertainty is None else "run"
+
+
+def _ranges_text(ranges: Any) -> str | None:
+    if ranges is None:
+        return None
+    return ",".join(f"{float(lo)!r}:{float(hi)!r}" for lo, hi in ranges)
+
+
+def settings_used(settings: RunSettings, result: IdentifyResult | QuantifyResult) -> dict[str, Any]:
+    """Every option of the command as resolved, in the command's order (with ``data``).
+
+    A setting left at "the documented default" (None) is recorded with the value the run
+    resolved for it (observer order, Hankel size, numerator degree, level), so that the
+    settings repeat the run even if a later version changes a default.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> from intervalsysid.pipeline import identify
+    >>> res = identify(minimast.generate(seed=0).data, IdentifySettings(6))
+    >>> used = settings_used(RunSettings(IdentifySettings(6), data=DataSettings("d.csv")), res)
+    >>> used["observer_order"], list(used)[:3]
+    (24, ['data', 'dt', 'inputs'])
+    """
+    nom = result.nominal
+    resolved: dict[str, Any] = {
+        "num_degree": nom.num_degree,
+        "observer_order": nom.observer_order,
+        "hankel_rows": nom.hankel_rows,
+        "hankel_cols": nom.hankel_cols,
+    }
+    if isinstance(result, QuantifyResult):
+        resolved["level"] = result.selection.level
+    out: dict[str, Any] = {}
+    groups: list[Any] = [settings.benchmark, settings.data, settings.identify, settings.uncertainty]
+    for group in groups:
+        if group is None:
+            continue
+        for f in cli_fields(type(group)):
+            value = getattr(group, f.name)
+            key = f.param
+            if f.name == "path":
+                key, value = "data", None if value is None else str(Path(value).resolve())
+            elif f.name == "ranges":
+                out["ranges"] = _ranges_text(value)
+                out["auto_ranges"] = settings.auto_ranges
+                continue
+            elif isinstance(value, tuple):
+                value = list(value)
+            if value is None:
+                value = resolved.get(key)
+            out[key] = value
+    return out
+
+
+def _header(command: str) -> str:
+    return (
+        f"Settings of 'intervalsysid {command}' as run; repeat with\n"
+        f"intervalsysid {command} --config settings.toml --out NEW_DIR"
+    )
+
+
+def _with_settings_used(record: dict[str, Any], used: dict[str, Any]) -> dict[str, Any]:
+    """``record`` with ``settings_used`` right after ``settings``."""
+    out: dict[str, Any] = {}
+    for k, v in record.items():
+        out[k] = v
+        if k == "settings":
+            out["settings_used"] = used
+    return out
+
+
+def write_run(
+    folder: str | os.PathLike[str] | OutputFolder,
+    result: IdentifyResult | QuantifyResult,
+    settings: RunSettings,
+    benchmark: DemoRun | None = None,
+    force: bool = False,
+    progress: Callable[[str], None] | None = None,
+    jobs: int | None = None,
+    executor: Executor | None = None,
+) -> Path:
+    """Write the run folder of ``result`` (what ``identify``, ``run`` or ``demo`` write).
+
+    Parameters
+    ----------
+    folder : path or OutputFolder
+        The output folder; a path is claimed here (the rules of ``docs/reliability.md``),
+        an :class:`~intervalsysid.outputs.OutputFolder` already claimed is written into.
+    result : IdentifyResult or QuantifyResult
+    settings : RunSettings
+        What the run was asked to do (``settings.toml`` and ``settings_used``).
+    benchmark : DemoRun, optional
+        The demo's record and comparison with the actual system.
+    force : bool
+        Replace an earlier result of this tool in ``folder``.
+    progress : callable, optional
+        Called with each figure's name once it is drawn.
+    jobs, executor
+        Where the figures are drawn (see
+        :func:`~intervalsysid.report.run.write_run_figures`).
+
+    Returns
+    -------
+    Path
+        The folder written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from intervalsysid.examples import minimast
+    >>> from intervalsysid.pipeline import identify
+    >>> res = identify(minimast.generate(seed=0).data, IdentifySettings(6))
+    >>> out = write_run(pathlib.Path(tempfile.mkdtemp()) / "id", res,
+    ...                 RunSettings(IdentifySettings(6)))
+    >>> sorted(p.name for p in out.iterdir())
+    ['.intervalsysid', 'result.json', 'settings.toml']
+    """
+    if isinstance(folder, OutputFolder):
+        return _write(folder, result, settings, benchmark, progress, jobs, executor)
+    inputs = [] if settings.data is None or settings.data.path is None else [settings.data.path]
+    with claim_output_dir(folder, force, inputs) as claimed:
+        return _write(claimed, result, settings, benchmark, progress, jobs, executor)
+
+
+def _write(
+    folder: OutputFolder,
+    result: IdentifyResult | QuantifyResult,
+    settings: RunSettings,
+    benchmark: DemoRun | None,
+    progress: Callable[[str], None] | None,
+    jobs: int | None,
+    executor: Executor | None,
+) -> Path:
+    from .record import ARRAYS_FILE, identify_record, provenance_record, quantify_record
+
+    command = settings.command
+    data_path = None if settings.data is None else settings.data.path
+    extra: dict[str, Any] = {}
+    if benchmark is not None:
+        extra["benchmark"] = benchmark.benchmark
+    extra["provenance"] = provenance_record(
+        None if data_path is None else {"data_path": str(Path(data_path).resolve())}
+    )
+    arrays: dict[str, Any] = {}
+    if isinstance(result, QuantifyResult):
+        record = quantify_record(result, command, extra=extra, arrays=arrays)
+    else:
+        record = identify_record(result, command, extra=extra)
+    used = settings_used(settings, result)
+    with folder.writing(command) as tmp:
+        (tmp / "settings.toml").write_text(dump_toml(used, _header(command)), encoding="utf-8")
+        # No paths in result.json: the data file is named in 'data' and in 'provenance'.
+        final = _with_settings_used(record, {k: v for k, v in used.items() if k != "data"})
+        if isinstance(result, QuantifyResult):
+            if benchmark is not None:
+                from .data import write_csv
+
+                write_csv(tmp / "data.csv", benchmark.record.data)
+            if arrays:
+                np.savez_compressed(tmp / ARRAYS_FILE, **arrays)
+            _write_report(tmp, result, final, benchmark, progress, jobs, executor)
+        write_json(tmp / "result.json", final)
+    return folder.path
+
+
+def _write_report(
+    tmp: Path,
+    result: QuantifyResult,
+    record: dict[str, Any],
+    benchmark: DemoRun | None,
+    progress: Callable[[str], None] | None,
+    jobs: int | None,
+    executor: Executor | None,
+) -> None:
+    """The figures, then ``report.html`` (which embeds them), then ``model.mat``."""
+    from .report import export_mat, write_report, write_run_figures
+
+    extras = None if benchmark is None else benchmark.figure_inputs
+    figures = write_run_figures(tmp, result, extras, progress, jobs, executor)
+    study = None
+    if benchmark is not None:  # the benchmark: show the published coverage study
+        from .examples.minimast import coverage_study
+
+        study = coverage_study()
+    write_report(tmp / "report.html", record, figures, study)
+    export_mat(tmp / "model.mat", result)
+
+
+def figure_count(result: QuantifyResult, benchmark: DemoRun | None = None) -> int:
+    """How many figures :func:`write_run` draws (for a progress bar).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> figure_count(example_run())
+    5
+    """
+    from .report.run import figure_jobs
+
+    return len(figure_jobs(result, None if benchmark is None else {"noise": None}))
+
+
+def write_analysis(
+    folder: str | os.PathLike[str] | OutputFolder,
+    results: Mapping[str, FamilyAnalysis],
+    family_path: str | os.PathLike[str],
+    controller: Controller | None = None,
+    force: bool = False,
+) -> Path:
+    """Write what ``analyze`` writes: ``analysis.json`` and two figures per family.
+
+    Family names come from a file: they name figures only through a sanitised stem
+    (:func:`~intervalsysid.outputs.safe_stem`), and ``analysis.json`` keeps the name as
+    written with the stems of its figures.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from intervalsysid.interval import analyze_family
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "an"
+    >>> folder = write_analysis(out, {"standin": analyze_family(minimast_standin())}, "f.json")
+    >>> sorted(p.name for p in folder.iterdir())  # doctest: +NORMALIZE_WHITESPACE
+    ['.intervalsysid', 'analysis.json', 'envelope.png', 'envelope.svg', 'root_clusters.png',
+     'root_clusters.svg']
+    """
+    if not isinstance(folder, OutputFolder):
+        with claim_output_dir(folder, force, [family_path]) as claimed:
+            return write_analysis(claimed, results, family_path, controller)
+    from .record import provenance_record
+    from .report.figures import save_figure
+
+    single = len(results) == 1
+    stems: dict[str, str] = {}
+    for name in results:
+        stems[name] = "" if single else safe_stem(name, stems.values()) + "_"
+    record: dict[str, Any] = {"schema": "intervalsysid.analysis/1"}
+    if controller is not None:
+        record["controller"] = controller.to_dict()
+    if single:
+        ((name, res),) = results.items()
+        record["family"] = name
+        record.update(res.to_dict())
+        record["figures"] = ["envelope", "root_clusters"]
+    else:
+        record["families"] = {
+            name: {
+                **res.to_dict(),
+                "figures": [f"{stems[name]}envelope", f"{stems[name]}root_clusters"],
+            }
+            for name, res in results.items()
+        }
+    record["provenance"] = provenance_record({"family_path": str(Path(family_path).resolve())})
+    with folder.writing("analyze") as tmp:
+        write_json(tmp / "analysis.json", record)
+        for name, res in results.items():
+            title = printable(name)
+            save_figure(res.plot_envelope(title=title), tmp / f"{stems[name]}envelope")
+            save_figure(res.plot_root_clusters(), tmp / f"{stems[name]}root_clusters")
+    return folder.path
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters written as escapes (``\\n``, ``\\x1b``): a name read
+    from a file can neither break a line nor send a terminal control sequence.
+
+    Examples
+    --------
+    >>> printable("a\\nb\\x1b")
+    'a\\\\nb\\\\x1b'
+    """
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
