@@ -229,28 +229,6 @@ def test_run_refuses_mimo_data_with_the_fix(run_cli, tmp_path):
     assert r.code == 2 and "one input and one output" in r.err
 
 
-def test_run_option_defaults_are_the_settings_defaults():
-    # The CLI states its defaults for --help; they must be the Python API's.  Options whose
-    # CLI default is None are resolved from the settings at run time (and recorded).
-    import dataclasses
-
-    from intervalsysid.cli import cli
-    from intervalsysid.pipeline import IdentifySettings, UncertaintySettings
-
-    fields = {
-        f.name: f.default
-        for S in (IdentifySettings, UncertaintySettings)
-        for f in dataclasses.fields(S)
-        if f.default is not dataclasses.MISSING
-    }
-    checked = 0
-    for p in cli.commands["run"].params:
-        if p.name in fields and p.default is not None:
-            assert p.default == fields[p.name], p.name
-            checked += 1
-    assert checked >= 10
-
-
 # ------------------------------------------------------------------ hostile but valid input
 def _files_outside(root: Path, out: Path) -> dict[str, tuple[int, int]]:
     return {

@@ -127,3 +127,6 @@ def test_progress_reports_every_long_stage(noisy_minimast):
     assert seen["bootstrap"][-1] == (20, 20)
     assert seen["analysis"][-1] == (6, 6)
     assert [d for d, _ in seen["analysis"]] == [1, 2, 3, 4, 5, 6]
+    for stage in ("identification", "error spectrum", "frequencies", "realizations"):
+        assert seen[stage] == [(0, 1), (1, 1)], stage
+    assert list(seen)[:3] == ["identification", "error spectrum", "frequencies"]

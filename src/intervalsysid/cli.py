@@ -428,11 +428,16 @@ class _Bars:
             self.progress.refresh()
 
     def step(self, stage: str, done: int, total: int) -> None:
-        """``progress(stage, done, total)`` of :func:`~intervalsysid.pipeline.quantify`."""
+        """``progress(stage, done, total)`` of :func:`~intervalsysid.pipeline.quantify`: the
+        running stages show a bar, a finished one gives way."""
         if self.progress is None:
             return
         self.start(stage, total)
-        self.progress.update(self.tasks[stage], completed=done, refresh=True)
+        if done >= total:
+            self.progress.remove_task(self.tasks.pop(stage))
+            self.progress.refresh()
+        else:
+            self.progress.update(self.tasks[stage], completed=done, refresh=True)
 
     def figure(self, name: str) -> None:
         if self.progress is not None and "figures" in self.tasks:

@@ -10,6 +10,7 @@ writes a run folder, and the command line is a thin layer over these.
 
 from __future__ import annotations
 
+import contextlib
 import time
 import warnings
 from collections.abc import Callable, Iterator
@@ -133,7 +134,14 @@ def identify(
 
 
 def nominal_warnings(nominal: NominalModel) -> list[str]:
-    """What a user must know about the nominal model before trusting the next stages."""
+    """What a user must know about the nominal model before trusting the next stages.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> nominal_warnings(example_run().nominal)
+    []
+    """
     out: list[str] = []
     radius = np.abs(nominal.poles)
     if np.any(radius >= 1.0):
@@ -157,6 +165,23 @@ def nominal_warnings(nominal: NominalModel) -> list[str]:
             "states are barely determined by the data; consider a lower --order"
         )
     return out
+
+
+def _reporting(
+    timer: StageTimer, progress: Progress | None
+) -> Callable[..., contextlib.AbstractContextManager[None]]:
+    """A stage context that times (when labelled) and reports the start and the end."""
+
+    @contextmanager
+    def stage(key: str, label: str | None = None) -> Iterator[None]:
+        if progress is not None:
+            progress(key, 0, 1)
+        with timer.stage(label) if label else contextlib.nullcontext():
+            yield
+        if progress is not None:
+            progress(key, 1, 1)
+
+    return stage
 
 
 def quantify(
@@ -183,8 +208,9 @@ def quantify(
         Run the interval analysis (envelopes, root clusters, stability) of every family;
         studies that only need the families skip it.
     progress : callable, optional
-        ``progress(stage, done, total)`` during the long stages (``"bootstrap"``,
-        ``"analysis"``), for a progress bar.
+        ``progress(stage, done, total)`` as the stages run, for a progress bar: every
+        stage reports ``(0, 1)`` when it starts and ``(1, 1)`` when it ends, and the long
+        ones report as they go (``"bootstrap"``: redraws, ``"analysis"``: families).
     executor : concurrent.futures.Executor, optional
         Where to run the bootstrap's redraws (default: a process pool of ``unc.jobs``
         workers); the result does not depend on it.
@@ -228,9 +254,11 @@ def quantify(
         )
     if unc.calibration not in ("double", "loo"):
         raise InputError(f"unknown calibration '{unc.calibration}': use 'double' or 'loo'")
-    identified = identify(data, ident, timer)
+    stage = _reporting(timer, progress)
+    with stage("identification"):
+        identified = identify(data, ident, timer)
     nominal = identified.nominal
-    with timer.stage("model-error spectrum"):
+    with stage("error spectrum", "model-error spectrum"):
         spectrum = error_spectrum(
             data,
             nominal,
@@ -238,7 +266,7 @@ def quantify(
             input_floor=unc.input_floor,
             segment_length=unc.segment_length,
         )
-    with timer.stage("chosen frequencies"):
+    with stage("frequencies", "chosen frequencies"):
         level = unc.level if unc.level is not None else unc.bound
         selection = choose_frequencies(
             spectrum,
@@ -248,9 +276,9 @@ def quantify(
             gap=unc.auto_gap,
             max_halfwidths=unc.auto_halfwidths,
         )
-    with timer.stage("realisations (Eq. 12-19)"):
+    with stage("realizations", "realisations (Eq. 12-19)"):
         realizations = realize_points(spectrum, selection, nominal, unc.weighting)
-    with timer.stage("families (structures 1-3, continuous)"):
+    with stage("families", "families (structures 1-3, continuous)"):
         structures = build_families(realizations, nominal)
     calibrated = None
     if unc.bootstrap:
@@ -259,7 +287,7 @@ def quantify(
             label += f", {unc.calibration_draws} of them redrawn {unc.inner_bootstrap} times"
         with timer.stage(label + ") and calibrated families"):
             calibrated = calibrate(data, nominal, structures, unc, executor, progress)
-    with timer.stage("nonparametric bound"):
+    with stage("bound", "nonparametric bound"):
         bound = design_bound(
             spectrum,
             selection,

@@ -53,7 +53,13 @@ ARRAYS_FILE = "spectra.npz"
 
 
 def data_record(data: IOData) -> dict[str, Any]:
-    """The ``data`` section: samples, dt, channel names, and where it came from."""
+    """The ``data`` section: samples, dt, channel names, and where it came from.
+
+    Examples
+    --------
+    >>> data_record(IOData(u=[1.0, -1.0, 1.0], y=[0.0, 1.0, 0.5], dt=0.1, source="/x/d.csv"))
+    {'samples': 3, 'dt': 0.1, 'inputs': ['u'], 'outputs': ['y'], 'source': 'd.csv'}
+    """
     import os
 
     source = data.source
@@ -69,7 +75,14 @@ def data_record(data: IOData) -> dict[str, Any]:
 
 
 def mode_record(mode: Mode) -> dict[str, Any]:
-    """One row of the modal table."""
+    """One row of the modal table.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> sorted(mode_record(example_run().nominal.modes[0]))[:3]
+    ['continuous_pole', 'damping_ratio', 'emac']
+    """
     return {
         "pole": complex_pair(mode.pole),
         "continuous_pole": complex_pair(mode.continuous_pole),
@@ -83,7 +96,15 @@ def mode_record(mode: Mode) -> dict[str, Any]:
 
 
 def nominal_record(model: NominalModel) -> dict[str, Any]:
-    """The ``nominal`` section (SISO polynomials flat; MIMO numerators nested [q][r])."""
+    """The ``nominal`` section (SISO polynomials flat; MIMO numerators nested [q][r]).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> rec = nominal_record(example_run().nominal)
+    >>> rec["order"], len(rec["den"]), rec["stable"]
+    (6, 7, True)
+    """
     num: Any = model.num[0, 0] if model.is_siso else model.num
     ft = model.feedthrough
     return {
@@ -127,7 +148,13 @@ def _sorted_poles(poles: np.ndarray) -> np.ndarray:
 
 
 def provenance_record(extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Versions and anything machine-specific; excluded from determinism comparisons."""
+    """Versions and anything machine-specific; excluded from determinism comparisons.
+
+    Examples
+    --------
+    >>> sorted(provenance_record({"data_path": "/x/d.csv"}))[:2]
+    ['data_path', 'intervalsysid']
+    """
     import scipy
 
     out: dict[str, Any] = {
@@ -145,7 +172,15 @@ def provenance_record(extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
 def identify_record(
     result: IdentifyResult, command: str, extra: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
-    """The ``result.json`` record of a nominal identification."""
+    """The ``result.json`` record of a nominal identification.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> rec = identify_record(example_run().identified, "identify")
+    >>> rec["schema"], rec["nominal"]["order"]
+    ('intervalsysid.result/1', 6)
+    """
     out: dict[str, Any] = {
         "schema": SCHEMA,
         "command": command,
@@ -176,6 +211,13 @@ def quantify_record(
     per-frequency arrays (spectra, discrete envelopes) go into ``arrays`` (written beside
     the record as :data:`ARRAYS_FILE`) and the record names them instead: a record of a
     million samples stays a few megabytes.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> rec = quantify_record(example_run(), "run")
+    >>> list(rec)[:3], sorted(rec["families"])[:2]
+    (['schema', 'command', 'settings'], ['continuous_structure1', 'continuous_structure2'])
     """
     out = identify_record(result.identified, command)
     out["settings"] = {**out["settings"], **result.settings.to_dict()}
@@ -334,6 +376,15 @@ def benchmark_record(
 
     With a full run, also the paper's Tables 1-3 for this run and whether the actual model
     lies inside each family.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res, actual = example_run(), minimast.actual_system()
+    >>> rec = benchmark_record(res.nominal, actual.num, actual.den, actual.poles, res)
+    >>> rec["membership"]["discrete_structure2"]["inside"], len(rec["pole_error"])
+    (True, 6)
     """
     p_true = np.concatenate([actual_den[1:], actual_num])
     rec: dict[str, Any] = {

@@ -406,6 +406,13 @@ def structure3_modes(
         ``{"direct": [lo, hi], "modes": [...], "unmatched": int}`` with, per mode, ``kind``,
         ``nominal_pole``, ``a`` and ``b`` intervals (lists of ``[lo, hi]``),
         ``frequency_hz``, ``damping_ratio``, ``pole_real`` and ``pole_imag`` ranges.
+
+    Examples
+    --------
+    >>> p0 = np.array([-1.8, 0.9, 0.1, 0.05])  # one lightly damped pair, dt = 0.1 s
+    >>> s3 = structure3_modes(p0[None, :] + [[1e-3, 0.0, 0.0, 0.0]], p0, 2, "z", 0.1)
+    >>> s3["models"], [m["kind"] for m in s3["modes"]], s3["modes"][0]["frequency_hz"][0] > 0
+    (2, ['pair'], True)
     """
     P = np.atleast_2d(np.asarray(p_list, dtype=float))
     p0 = np.asarray(p0, dtype=float)

@@ -33,7 +33,7 @@ from intervalsysid.interval.stability import StabilityResult, family_stability
 __all__ = ["FamilyAnalysis", "analyze_family"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class FamilyAnalysis:
     """Envelope, root clusters (of the denominator) and robust stability of one family.
 
@@ -52,6 +52,21 @@ class FamilyAnalysis:
     envelope: Envelope
     root_clusters: RootClusters
     stability: StabilityResult
+
+    def summary(self) -> str:
+        """The verdict, the margin, the envelope's reach and the clusters, in a few lines."""
+        st = self.stability
+        verdict = "robustly stable" if st.robustly_stable else "NOT robustly stable"
+        what = "closed loop" if self.controller is not None else "family"
+        env = self.envelope
+        return (
+            f"{what} {verdict} ({st.method}), stability margin {st.margin:.4g}\n"
+            f"envelope on {env.frequency_hz.size} frequencies, unbounded at "
+            f"{int(env.unbounded.sum())}; {len(self.root_clusters.to_list())} root clusters"
+        )
+
+    def __repr__(self) -> str:
+        return f"<FamilyAnalysis: {self.summary().splitlines()[0]}>"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary in the ``analysis.json`` layout."""
@@ -97,6 +112,13 @@ def analyze_family(
         If a part of the analysis is beyond the numerical limit even after frequency scaling
         (continuous families of very high order, or boxes whose members have poles far beyond
         the nominal's); the message names the part and the fix.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> res = analyze_family(minimast_standin(), frequency_hz=[0.5, 1.0])
+    >>> res.stability.robustly_stable, res.envelope.frequency_hz.size
+    (True, 2)
     """
     if controller is not None:
         family.check_controller(controller)

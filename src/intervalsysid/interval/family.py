@@ -121,7 +121,7 @@ def _number_list(
     return np.array([_number(v, f"{where}[{i}]", floor) for i, v in enumerate(value)], dtype=float)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class AffinePolynomial:
     """An affine polynomial family ``p(x, a) = nominal(x) + sum_i a_i basis_i(x)`` over a box.
 
@@ -190,6 +190,9 @@ class AffinePolynomial:
         object.__setattr__(self, "basis", _readonly(basis))
         object.__setattr__(self, "lower", _readonly(lower))
         object.__setattr__(self, "upper", _readonly(upper))
+
+    def __repr__(self) -> str:
+        return f"<AffinePolynomial: degree {self.degree}, {self.n_params} coordinates>"
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -424,7 +427,7 @@ def _effective_degree(poly: AffinePolynomial) -> int:
     return -1 if idx.size == 0 else int(poly.degree - idx[0])
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class AffineFamily:
     """An interval family ``G = N(x, a) / D(x, b)`` with independent boxes for ``a`` and ``b``.
 
@@ -493,6 +496,26 @@ class AffineFamily:
         for label, value in (("name", self.name), ("description", self.description)):
             if value is not None and not isinstance(value, str):
                 raise InputError(f"family.{label} must be a string, got {type(value).__name__}")
+
+    def summary(self) -> str:
+        """One line: domain, degrees, coordinates.
+
+        Examples
+        --------
+        >>> from intervalsysid.interval.examples import minimast_standin
+        >>> minimast_standin().summary()  # doctest: +ELLIPSIS
+        "family 'minimast_standin...' in z (dt = 0.02 s): numerator degree 5 with 6 ..."
+        """
+        num, den = self.numerator, self.denominator
+        where = f"z (dt = {self.dt:g} s)" if self.domain == "z" else "s"
+        label = "family" if self.name is None else f"family {self.name!r}"
+        return (
+            f"{label} in {where}: numerator degree {num.degree} with {num.n_params} "
+            f"coordinates, denominator degree {den.degree} with {den.n_params}"
+        )
+
+    def __repr__(self) -> str:
+        return f"<AffineFamily: {self.summary()}>"
 
     # ------------------------------------------------------------------ properties
     @property
@@ -697,7 +720,16 @@ def load_family(path: str | Path) -> AffineFamily:
 
 
 def load_controller(path: str | Path) -> Controller:
-    """Read and validate a controller JSON file ``{"domain", "dt", "numerator", "denominator"}``."""
+    """Read and validate a controller JSON file ``{"domain", "dt", "numerator", "denominator"}``.
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "c.json"
+    >>> _ = f.write_text(json.dumps({"domain": "s", "numerator": [2.0], "denominator": [1.0, 1.0]}))
+    >>> load_controller(f).numerator.tolist()
+    [2.0]
+    """
     return Controller.from_dict(read_json_file(path, "controller file"))
 
 

@@ -103,6 +103,12 @@ def zonotope(
     differences of vertices keeps the direction of a generator far smaller than the value
     set's distance from 0 (a high-order coefficient with a narrow interval): a difference
     of two large vertices would be rounding noise and could flip the inside test.
+
+    Examples
+    --------
+    >>> verts = zonotope(0j, np.array([1.0 + 0j, 1j]))
+    >>> len(verts)
+    4
     """
     c = np.atleast_1d(np.asarray(center, dtype=complex))
     g = np.asarray(generators, dtype=complex).reshape(c.shape[0], -1)

@@ -31,7 +31,14 @@ __all__ = [
 
 
 def nominal_to_control(result: QuantifyResult) -> Any:
-    """The nominal model as a ``control.StateSpace`` with its sampling period."""
+    """The nominal model as a ``control.StateSpace`` with its sampling period.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> nominal_to_control(example_run()).nstates
+    6
+    """
     return result.nominal.to_statespace()
 
 
@@ -42,6 +49,13 @@ def family_members_to_control(
 
     ``members="vertices"`` gives every vertex of the joint box (refused when there are too
     many: a 12-parameter box has 4096); ``"sample"`` gives ``n`` seeded uniform members.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> tfs = family_members_to_control(example_run(), "discrete_structure2", "sample", n=3)
+    >>> len(tfs), tfs[0].dt
+    (3, 0.02)
     """
     from ..interval import to_control
 
@@ -52,7 +66,14 @@ def family_members_to_control(
 
 
 def weight_to_control(bound: NonparametricBound, continuous: bool = False) -> Any:
-    """The nonparametric bound as a ``control.TransferFunction`` (a constant is static)."""
+    """The nonparametric bound as a ``control.TransferFunction`` (a constant is static).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> weight_to_control(example_run().nonparametric).num[0][0].tolist()
+    [5e-08]
+    """
     import control
 
     if bound.kind == "constant":
@@ -64,7 +85,14 @@ def weight_to_control(bound: NonparametricBound, continuous: bool = False) -> An
 
 
 def mat_contents(result: QuantifyResult) -> dict[str, Any]:
-    """The variables of ``model.mat`` (see :func:`export_mat`)."""
+    """The variables of ``model.mat`` (see :func:`export_mat`).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> mat_contents(example_run())["discrete_structure2"]["den_basis"].shape
+    (6, 7)
+    """
     nom = result.nominal
     out: dict[str, Any] = {
         "dt": nom.dt,
@@ -114,6 +142,15 @@ def export_mat(path: str | Path, result: QuantifyResult) -> Path:
     den_upper``; basis polynomials are rows, descending powers; a member is
     ``num_nominal + num_basis' * a`` over ``den_nominal + den_basis' * b``), ``nonparametric``
     (``kind, value, num, den, num_s, den_s, covered_fraction``) and the scalar ``dt``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from scipy.io import loadmat
+    >>> from intervalsysid.examples.demo import example_run
+    >>> f = export_mat(pathlib.Path(tempfile.mkdtemp()) / "model.mat", example_run())
+    >>> sorted(k for k in loadmat(f) if not k.startswith("__"))[:3]
+    ['continuous_structure1', 'continuous_structure2', 'discrete_structure1']
     """
     import io
 

@@ -112,7 +112,14 @@ def _shade_ranges(ax: Any, result: QuantifyResult) -> None:
 
 
 def error_figure(result: QuantifyResult, actual_response: ArrayLike | None = None) -> Any:
-    """Fig. 4/6 analog: ``|g0|``, ``|g_e|`` and, on a benchmark, the true error ``|g - g0|``."""
+    """Fig. 4/6 analog: ``|g0|``, ``|g_e|`` and, on a benchmark, the true error ``|g - g0|``.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> error_figure(example_run()).axes[0].get_title()
+    'Identified model and model error (Figs. 4, 6)'
+    """
     spec = result.spectrum
     fig, axes = _figure()
     ax = axes[0, 0]
@@ -149,7 +156,16 @@ def noise_figure(
     from_process: ArrayLike,
     measurement: ArrayLike,
 ) -> Any:
-    """Fig. 5 analog: output spectra of the noise-free model and of the two noise sources."""
+    """Fig. 5 analog: output spectra of the noise-free model and of the two noise sources.
+
+    Examples
+    --------
+    >>> f = np.linspace(0, 25, 101)
+    >>> rng = np.random.default_rng(0)
+    >>> parts = [rng.standard_normal((200, 1)) for _ in range(3)]
+    >>> noise_figure(f, *parts).axes[0].get_title()
+    'Error from process and measurement noise (Fig. 5)'
+    """
     f = np.asarray(frequency_hz, dtype=float)
     fig, axes = _figure()
     ax = axes[0, 0]
@@ -175,7 +191,14 @@ def noise_figure(
 
 
 def envelope_figure(result: QuantifyResult, family: str = "discrete_structure2") -> Any:
-    """Fig. 7 analog: the combined envelope ``max|G| + |dG|``, ``min|G| - |dG|`` and ``|ghat|``."""
+    """Fig. 7 analog: the combined envelope ``max|G| + |dG|``, ``min|G| - |dG|`` and ``|ghat|``.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> envelope_figure(example_run(), "discrete_structure2").axes[0].get_yscale()
+    'log'
+    """
     from ..interval import frequency_envelope, plot_envelope
 
     analysis = result.analysis[family]
@@ -206,7 +229,15 @@ def envelope_figure(result: QuantifyResult, family: str = "discrete_structure2")
 
 
 def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") -> Any:
-    """Fig. 8 analog: root clusters of each mode with the poles of the realised models."""
+    """Fig. 8 analog: root clusters of each mode with the poles of the realised models.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> fig = cluster_figure(example_run(), "discrete_structure2")
+    >>> len(fig.axes) >= 3
+    True
+    """
     analysis = result.analysis[family]
     m = result.nominal.order
     p0 = result.nominal.parameters()

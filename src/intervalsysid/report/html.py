@@ -499,7 +499,18 @@ def write_report(
     figures: Mapping[str, Path] | None = None,
     study: Mapping[str, Any] | None = None,
 ) -> Path:
-    """Write ``report.html``; returns its path."""
+    """Write ``report.html``; returns its path.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from intervalsysid.examples.demo import example_run
+    >>> from intervalsysid.record import quantify_record
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "report.html"
+    >>> _ = write_report(path, quantify_record(example_run(), "run"), {})
+    >>> path.read_text().startswith("<!DOCTYPE html>")
+    True
+    """
     p = Path(path)
     p.write_text(render_report(record, figures, study), encoding="utf-8")
     return p

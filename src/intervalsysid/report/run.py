@@ -23,6 +23,13 @@ def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None)
     the discrete families (Fig. 7), ``clusters_<family>`` for structure 2 and the
     calibrated families (Fig. 8; the structure-1 clusters are in the record and the
     report's tables).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> figure_jobs(example_run())  # doctest: +NORMALIZE_WHITESPACE
+    ['error', 'envelope_discrete_structure1', 'envelope_discrete_structure2',
+     'clusters_discrete_structure2', 'clusters_continuous_structure2']
     """
     names = ["error"]
     if benchmark and "noise" in benchmark:
@@ -78,6 +85,14 @@ def write_run_figures(
         1 draws here).  Drawing is most of the time of a run.
     executor : concurrent.futures.Executor, optional
         Where to draw instead (the result travels with each task).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from intervalsysid.examples.demo import example_run
+    >>> out = write_run_figures(pathlib.Path(tempfile.mkdtemp()), example_run(), jobs=1)
+    >>> sorted(out)[:2], out["error"].exists()
+    (['clusters_continuous_structure2', 'clusters_discrete_structure2'], True)
     """
     folder = Path(folder)
     names = figure_jobs(result, benchmark)
