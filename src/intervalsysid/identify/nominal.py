@@ -286,21 +286,21 @@ def identify_nominal(
             fit = okid(data.u, data.y, p, feedthrough=False, solver=solver)
             estimate_d = False
     Y = fit.markov(rows + cols + 1)
-    realised = era(Y, m, rows, cols)
+    realized = era(Y, m, rows, cols)
     num, den = ss_to_tf(
-        realised.A, realised.B, realised.C, realised.D, strictly_proper=not estimate_d
+        realized.A, realized.B, realized.C, realized.D, strictly_proper=not estimate_d
     )
-    D = realised.D if estimate_d else np.zeros((q, r))
+    D = realized.D if estimate_d else np.zeros((q, r))
     return NominalModel(
-        A=realised.A,
-        B=realised.B,
-        C=realised.C,
+        A=realized.A,
+        B=realized.B,
+        C=realized.C,
         D=D,
         num=num,
         den=den,
         dt=data.dt,
-        hankel_singular_values=realised.hankel_singular_values,
-        modes=modal_table(realised, data.dt),
+        hankel_singular_values=realized.hankel_singular_values,
+        modes=modal_table(realized, data.dt),
         observer_order=p,
         hankel_rows=rows,
         hankel_cols=cols,
