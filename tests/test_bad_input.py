@@ -155,6 +155,7 @@ class Case:
 
 
 RNG = np.random.default_rng(0)
+U1 = np.random.default_rng(1).standard_normal((600, 1))
 
 CASES = [
     # --- files and columns
@@ -394,16 +395,37 @@ CASES = [
         "too few to set the double-bootstrap factor",
     ),
     Case(
-        "multi-channel record to run",
+        "two inputs, one excitation (u2 = 2 u1)",
         lambda f: [
             "run",
             f.npz(
-                "m.npz", u=RNG.standard_normal((500, 2)), y=RNG.standard_normal((500, 1)), dt=0.1
+                "m.npz",
+                u=np.hstack([U1, 2 * U1]),
+                y=RNG.standard_normal((600, 2)),
+                dt=0.1,
             ),
             "--order",
             "2",
+            "--bootstrap",
+            "0",
         ],
-        "one input and one output",
+        "not independently excited",
+    ),
+    Case(
+        "a repeated input channel",
+        lambda f: [
+            "run",
+            f.npz(
+                "m.npz", u=RNG.standard_normal((600, 2)), y=RNG.standard_normal((600, 2)), dt=0.1
+            ),
+            "--input",
+            "u:1,u:1",
+            "--order",
+            "2",
+            "--bootstrap",
+            "0",
+        ],
+        "repeated channel",
     ),
     # --- settings and options
     Case(

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import intervalsysid.identify.bootstrap as bs
-from intervalsysid.data import IOData
 from intervalsysid.errors import InputError
 from intervalsysid.examples import minimast
 from intervalsysid.identify.bootstrap import MIN_DRAWS, bootstrap_nominal, surrogate_residual
@@ -128,9 +127,28 @@ def test_double_bootstrap_carries_a_second_level(setting):
     np.testing.assert_array_equal(res.inner_parameters_of, res.parameters[:4])
 
 
-def test_mimo_is_refused():
+def test_multichannel_bootstrap():
+    # Several channels: the stacked parameters of every redraw, the same estimator of B, D
+    # as the nominal model, and draws independent of how they are spread.
+    from intervalsysid.examples import modal
+
+    d = modal.generate(seed=3, samples=2048).data
+    nom = identify_nominal(d, 10)
+    serial = bootstrap_nominal(d, nom, draws=20, jobs=1)
+    assert serial.parameters.shape == (20, nom.parameters().size)
+    assert not serial.failed
+    again = bootstrap_nominal(d, nom, draws=20, jobs=2)
+    assert np.array_equal(serial.parameters, again.parameters)
+    # The spread is about the nominal model, not about something else.
+    dev = serial.parameters - nom.parameters()
+    assert np.all(np.abs(dev.mean(axis=0)) < 5 * dev.std(axis=0) + 1e-12)
+
+
+def test_surrogate_of_channels_keeps_cross_spectra():
     rng = np.random.default_rng(0)
-    d = IOData(u=rng.standard_normal((300, 2)), y=rng.standard_normal((300, 1)), dt=1.0)
-    nom = identify_nominal(d, 2)
-    with pytest.raises(InputError, match="one input and one output"):
-        bootstrap_nominal(d, nom, draws=20)
+    common = rng.standard_normal(512)
+    e = np.stack([common, 0.5 * common + 0.1 * rng.standard_normal(512)], axis=1)
+    s = surrogate_residual(e, np.random.default_rng(1))
+    E, S = np.fft.rfft(e, axis=0), np.fft.rfft(s, axis=0)
+    assert np.allclose(np.abs(S), np.abs(E))
+    assert np.allclose(S[:, 0] * np.conj(S[:, 1]), E[:, 0] * np.conj(E[:, 1]))

@@ -116,12 +116,12 @@ def test_mat_file_identification_from_the_command_line(run_cli, tmp_path):
 
 
 def test_interrupt_leaves_nothing(run_cli, tmp_path, demo_csv, monkeypatch):
-    import intervalsysid.pipeline as pipeline
+    import intervalsysid.stages as stages
 
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, "fit_percent", boom)
+    monkeypatch.setattr(stages, "fit_percent", boom)
     r = run_cli("identify", demo_csv, "--order", "6", "--out", tmp_path / "x")
     assert r.code == 130 and "interrupted" in r.err
     assert list(tmp_path.iterdir()) == []
@@ -220,13 +220,17 @@ def test_run_with_automatic_ranges_and_levy(run_cli, demo_csv, tmp_path):
     assert rec["selected"]["level"] == pytest.approx(5 * np.median(np.hypot(ge[:, 0], ge[:, 1])))
 
 
-def test_run_refuses_mimo_data_with_the_fix(run_cli, tmp_path):
+def test_run_on_dependent_inputs_says_why_with_the_fix(run_cli, tmp_path):
+    # Two inputs driven by one signal: no spectrum can tell their effects apart.
     rng = np.random.default_rng(0)
-    np.savez(
-        tmp_path / "m.npz", u=rng.standard_normal((500, 2)), y=rng.standard_normal((500, 1)), dt=0.1
+    u = rng.standard_normal((600, 1))
+    np.savez(tmp_path / "m.npz", u=np.hstack([u, -u]), y=rng.standard_normal((600, 1)), dt=0.1)
+    r = run_cli(
+        "run", tmp_path / "m.npz", "--order", "2", "--bootstrap", "0", "--out", tmp_path / "o"
     )
-    r = run_cli("run", tmp_path / "m.npz", "--order", "2", "--out", tmp_path / "o")
-    assert r.code == 2 and "one input and one output" in r.err
+    assert r.code == 2 and "not independently excited" in r.err
+    assert "record one experiment per shaker" in r.err
+    assert not (tmp_path / "o").exists()
 
 
 # ------------------------------------------------------------------ hostile but valid input
@@ -306,12 +310,12 @@ def test_settings_with_control_characters_read_back(run_cli, tmp_path):
 
 
 def test_running_out_of_memory_is_reported_as_such(run_cli, demo_csv, tmp_path, monkeypatch):
-    from intervalsysid import pipeline
+    from intervalsysid import stages
 
     def exhausted(*args, **kwargs):
         raise MemoryError("Unable to allocate 9.3 GiB for an array")
 
-    monkeypatch.setattr(pipeline, "identify_nominal", exhausted)
+    monkeypatch.setattr(stages, "identify_nominal", exhausted)
     r = run_cli("identify", demo_csv, "--order", "6", "--out", tmp_path / "o")
     assert r.code == 2, r.err
     assert r.err.strip().splitlines() == [

@@ -42,7 +42,10 @@ def test_hankel_matrix_too_small_for_the_order():
 
 def test_default_shape():
     assert default_hankel_shape(6, 1, 1, 24) == (60, 60)
-    assert default_hankel_shape(6, 2, 3, 0) == (30, 20)
+    # The same window in lags whatever the channel count, capped at MAX_HANKEL_SIZE rows.
+    assert default_hankel_shape(6, 2, 3, 0) == (60, 60)
+    assert default_hankel_shape(20, 28, 2) == (178, 200)
+    assert default_hankel_shape(60, 100, 1) == (50, 600)
     assert default_hankel_shape(1, 1, 1) == (20, 20)
 
 

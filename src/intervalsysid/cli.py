@@ -354,7 +354,8 @@ def run_cmd(**kw: Any) -> None:
     "--controller",
     type=click.Path(path_type=Path),
     default=None,
-    help='Controller JSON {"domain", "dt", "numerator", "denominator"}: closed-loop stability.',
+    help='Controller JSON {"domain", "dt", "numerator", "denominator"}: closed-loop stability '
+    "(a MIMO family takes a matrix numerator [plant inputs][plant outputs][coefficients]).",
 )
 @click.option(
     "--freq-hz",
@@ -459,6 +460,15 @@ class _Say:
         if not self.quiet:
             self.console.print(f"[dim]-[/dim] {_plain(name)}")
 
+    def _multichannel(self, q: Any) -> None:
+        c = self.console
+        c.print(f"\n[bold]Interval model ({_plain(q.summary().splitlines()[0])})[/bold]")
+        for line in q.summary().splitlines()[1:]:
+            c.print(_plain(line))
+        if q.analysis is not None:
+            for name, a in q.analysis.items():
+                c.print(f"{_plain(name)}: {_plain(a.summary().splitlines()[0])}")
+
     def summary(
         self, result: Any, out: Path, quantified: Any = None, benchmark: Any = None
     ) -> None:
@@ -505,6 +515,11 @@ class _Say:
         c.print(f"Wrote {_plain(out / 'result.json')}")
 
     def _uncertainty(self, q: Any, benchmark: Any) -> None:
+        from .multichannel import MultichannelResult
+
+        if isinstance(q, MultichannelResult):
+            self._multichannel(q)
+            return
         c = self.console
         sel = q.selection
         ranges = ", ".join(f"{r.lo_hz:.3f}-{r.hi_hz:.3f} Hz ({r.indices.size})" for r in sel.ranges)
@@ -556,6 +571,11 @@ class _Say:
 
         c = self.console
         for name, res in results.items():
+            if hasattr(res, "singular_values"):  # a MIMO family: its verdicts in a few lines
+                c.print(f"\n[bold]{_plain(name)}[/bold] ({res.family.domain}):")
+                for line in res.summary().splitlines():
+                    c.print(f"  {_plain(line)}")
+                continue
             st = res.stability
             what = "closed loop" if closed_loop else "family"
             verdict = "robustly stable" if st.robustly_stable else "[red]NOT robustly stable[/red]"

@@ -1,8 +1,10 @@
 """Families to analyse, read from files, and the frequency grids to analyse them on.
 
 A family file (``docs/interval.md``) holds one family; a ``result.json`` of ``run`` or
-``demo`` holds several under ``families``.  The family format is monic: every member's
-denominator has a leading 1.
+``demo`` holds several under ``families``.  A family naming ``inputs`` and ``outputs`` is a
+MIMO family (:class:`~intervalsysid.interval.mimo.MIMOFamily`), any other a SISO
+:class:`~intervalsysid.interval.family.AffineFamily`.  The family format is monic: every
+member's denominator has a leading 1.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .interval import AffineFamily
+from .interval import AffineFamily, MIMOFamily
+from .interval.mimo import is_mimo_family_data
 
 __all__ = ["MAX_FAMILIES", "MAX_GRID_POINTS", "load_families", "parse_frequency_grid"]
 
@@ -23,7 +26,14 @@ MAX_GRID_POINTS = 1_000_000
 """Most frequencies of a ``--freq-hz`` grid (about 1 GB and 20 s per family at the limit)."""
 
 
-def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily]:
+def _family_from_dict(data: Any) -> AffineFamily | MIMOFamily:
+    """A MIMO family if ``data`` names inputs or outputs, else a SISO family."""
+    if is_mimo_family_data(data):
+        return MIMOFamily.from_dict(data)
+    return AffineFamily.from_dict(data)
+
+
+def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily | MIMOFamily]:
     """Families from a family JSON file, or from a ``result.json`` (its ``families``).
 
     Raises
@@ -47,7 +57,7 @@ def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily]
     p = Path(path)
     data = read_json_file(p, "family file")
 
-    def monic(family: AffineFamily, name: str) -> AffineFamily:
+    def monic(family: AffineFamily | MIMOFamily, name: str) -> AffineFamily | MIMOFamily:
         # The family format is monic: the leading denominator coefficient is 1 everywhere.
         den = family.denominator
         lead = float(den.nominal[0])
@@ -77,15 +87,17 @@ def load_families(path: Any, name: str | None = None) -> dict[str, AffineFamily]
                 f"'{p.name}' holds {len(fams)} families, above the limit of {MAX_FAMILIES} per "
                 "analysis: choose one with --family, or split the file"
             )
-        return {k: monic(AffineFamily.from_dict(v), k) for k, v in fams.items()}
+        return {k: monic(_family_from_dict(v), k) for k, v in fams.items()}
     if name is not None:
         raise InputError(f"'{p.name}' is a single family: drop --family")
-    family = AffineFamily.from_dict(data)
+    family = _family_from_dict(data)
     label = family.name or p.stem
     return {label: monic(family, label)}
 
 
-def parse_frequency_grid(text: str | None, log: bool, family: AffineFamily) -> np.ndarray | None:
+def parse_frequency_grid(
+    text: str | None, log: bool, family: AffineFamily | MIMOFamily
+) -> np.ndarray | None:
     """``"LO:HI:N"`` -> N frequencies in Hz, evenly or (``log``) logarithmically spaced.
 
     None when ``text`` is None (the analysis then uses the family's default grid).

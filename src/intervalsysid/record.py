@@ -37,6 +37,7 @@ __all__ = [
     "identify_record",
     "jsonable",
     "mode_record",
+    "multichannel_record",
     "nominal_record",
     "provenance_record",
     "quantify_record",
@@ -188,6 +189,84 @@ def identify_record(
         "data": data_record(result.data),
         "nominal": nominal_record(result.nominal),
         "fit_percent": jsonable(result.fit_percent),
+        "warnings": list(result.warnings),
+    }
+    if extra:
+        out.update(extra)
+    return out
+
+
+def multichannel_record(
+    result: Any, command: str, extra: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The ``result.json`` record of a multi-channel run (docs/result-schema.md, "q x r").
+
+    The same top-level keys as a single-channel run where they mean the same thing; the
+    spectrum is summarised per channel (its arrays would be ``N_s q r`` complex numbers), the
+    families are in the family format of docs/interval.md (``inputs``/``outputs``), the bound
+    is one value per channel.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_mimo_run
+    >>> rec = multichannel_record(example_mimo_run(), "run")
+    >>> rec["channels"]["inputs"], len(rec["channels"]["outputs"]), sorted(rec["families"])[0]
+    (['f1', 'f2'], 6, 'continuous_structure1')
+    """
+    ident = result.identified
+    spec = result.spectrum
+    sel = result.selection
+    pts = result.realizations
+    mags = np.abs(spec.g_e[spec.valid])
+    coherence = None
+    if spec.coherence is not None:
+        valid_coh = spec.coherence[spec.valid]
+        coherence = {
+            "median": jsonable(np.median(valid_coh, axis=0)),
+            "min": jsonable(np.min(valid_coh, axis=0)),
+        }
+    out: dict[str, Any] = {
+        "schema": SCHEMA,
+        "command": command,
+        "settings": ident.settings.to_dict(),
+        "data": data_record(ident.data),
+        "channels": {"inputs": list(spec.input_names), "outputs": list(spec.output_names)},
+        "nominal": nominal_record(ident.nominal),
+        "fit_percent": jsonable(ident.fit_percent),
+        "error_spectrum": {
+            "estimator": spec.estimator,
+            "records": spec.records,
+            "frequencies": int(spec.frequency_hz.size),
+            "resolution_hz": float(spec.resolution_hz),
+            "flagged": int(np.sum(~spec.valid)),
+            "ill_conditioned": int(np.sum(spec.ill_conditioned)),
+            "condition_limit": float(spec.condition_limit),
+            "max_abs_g_e": jsonable(mags.max(axis=0)) if mags.size else None,
+            "coherence": coherence,
+        },
+        "selection": {
+            "level": float(sel.level),
+            "method": sel.method,
+            "ranges": [
+                {"lo_hz": float(rg.lo_hz), "hi_hz": float(rg.hi_hz), "points": int(rg.indices.size)}
+                for rg in sel.ranges
+            ],
+            "n_points": int(sel.n_points),
+        },
+        "realizations": {
+            "n_points": pts.n_points,
+            "frequency_hz": jsonable(pts.frequency_hz),
+            "weighting": pts.weighting,
+            "condition": float(pts.condition),
+            "max_fit_error": float(np.max(pts.fit_error, initial=0.0)),
+            "skipped": pts.skipped,
+        },
+        "bound": {"kind": "constant per channel", "value": jsonable(result.bound)},
+        "families": {name: fam.to_dict() for name, fam in result.families.items()},
+        "structure3": jsonable(result.structure3),
+        "analysis": None
+        if result.analysis is None
+        else {name: a.to_dict() for name, a in result.analysis.items()},
         "warnings": list(result.warnings),
     }
     if extra:

@@ -111,8 +111,9 @@ def settings_used(settings: RunSettings, result: IdentifyResult | QuantifyResult
         "hankel_rows": nom.hankel_rows,
         "hankel_cols": nom.hankel_cols,
     }
-    if isinstance(result, QuantifyResult):
-        resolved["level"] = result.selection.level
+    selection = getattr(result, "selection", None)
+    if selection is not None:  # a whole run, one channel or several
+        resolved["level"] = selection.level
     out: dict[str, Any] = {}
     groups: list[Any] = [settings.benchmark, settings.data, settings.identify, settings.uncertainty]
     for group in groups:
@@ -225,6 +226,10 @@ def _write(
         None if data_path is None else {"data_path": str(Path(data_path).resolve())}
     )
     arrays: dict[str, Any] = {}
+    from .multichannel import MultichannelResult
+
+    if isinstance(result, MultichannelResult):
+        return _write_multichannel(folder, result, settings, extra)
     if isinstance(result, QuantifyResult):
         record = quantify_record(result, command, extra=extra, arrays=arrays)
     else:
@@ -242,6 +247,49 @@ def _write(
             if arrays:
                 np.savez_compressed(tmp / ARRAYS_FILE, **arrays)
             _write_report(tmp, result, final, benchmark, progress, jobs, executor)
+        write_json(tmp / "result.json", final)
+    return folder.path
+
+
+def _write_multichannel(
+    folder: OutputFolder, result: Any, settings: RunSettings, extra: dict[str, Any]
+) -> Path:
+    """A multi-channel run: settings, result.json, the families and the model in MATLAB form."""
+    from scipy.io import savemat
+
+    from .record import multichannel_record
+
+    command = settings.command
+    record = multichannel_record(result, command, extra=extra)
+    used = settings_used(settings, result)
+    final = _with_settings_used(record, {k: v for k, v in used.items() if k != "data"})
+    with folder.writing(command) as tmp:
+        (tmp / "settings.toml").write_text(dump_toml(used, _header(command)), encoding="utf-8")
+        fam_dir = tmp / "families"
+        fam_dir.mkdir()
+        for name, fam in result.families.items():
+            write_json(fam_dir / f"{safe_stem(name)}.json", fam.to_dict())
+        nom = result.nominal
+        savemat(
+            tmp / "model.mat",
+            {
+                "A": nom.A,
+                "B": nom.B,
+                "C": nom.C,
+                "D": nom.D,
+                "num": nom.num,
+                "den": nom.den,
+                "dt": nom.dt,
+            },
+            do_compression=True,
+        )
+        if result.analysis is not None:
+            try:
+                from .report.mimo import write_mimo_figures
+            except ImportError:  # pragma: no cover - the figures module is optional
+                write_mimo_figures = None
+            if write_mimo_figures is not None:
+                write_mimo_figures(tmp, result)
         write_json(tmp / "result.json", final)
     return folder.path
 
@@ -278,8 +326,11 @@ def figure_count(result: QuantifyResult, benchmark: DemoRun | None = None) -> in
     >>> figure_count(example_run())
     5
     """
+    from .multichannel import MultichannelResult
     from .report.run import figure_jobs
 
+    if isinstance(result, MultichannelResult):
+        return 0
     return len(figure_jobs(result, None if benchmark is None else {"noise": None}))
 
 
@@ -310,6 +361,7 @@ def write_analysis(
     if not isinstance(folder, OutputFolder):
         with claim_output_dir(folder, force, [family_path]) as claimed:
             return write_analysis(claimed, results, family_path, controller)
+    from .analysis_figures import analysis_figure_names, analysis_figures
     from .record import provenance_record
     from .report.figures import save_figure
 
@@ -324,12 +376,12 @@ def write_analysis(
         ((name, res),) = results.items()
         record["family"] = name
         record.update(res.to_dict())
-        record["figures"] = ["envelope", "root_clusters"]
+        record["figures"] = list(analysis_figure_names(res))
     else:
         record["families"] = {
             name: {
                 **res.to_dict(),
-                "figures": [f"{stems[name]}envelope", f"{stems[name]}root_clusters"],
+                "figures": [f"{stems[name]}{fig}" for fig in analysis_figure_names(res)],
             }
             for name, res in results.items()
         }
@@ -337,9 +389,8 @@ def write_analysis(
     with folder.writing("analyze") as tmp:
         write_json(tmp / "analysis.json", record)
         for name, res in results.items():
-            title = printable(name)
-            save_figure(res.plot_envelope(title=title), tmp / f"{stems[name]}envelope")
-            save_figure(res.plot_root_clusters(), tmp / f"{stems[name]}root_clusters")
+            for fig_name, fig in analysis_figures(res, printable(name)).items():
+                save_figure(fig, tmp / f"{stems[name]}{fig_name}")
     return folder.path
 
 

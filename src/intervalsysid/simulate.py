@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
-__all__ = ["free_response", "markov_parameters", "simulate"]
+__all__ = ["free_response", "input_regressors", "markov_parameters", "simulate"]
 
 # Above this eigenvector condition number the modal split loses more digits than the
 # state recursion does, so the plain loop is used instead.
@@ -142,6 +142,53 @@ def free_response(A: ArrayLike, C: ArrayLike, samples: int) -> NDArray[np.float6
         Ak = A @ Ak
         if np.abs(Ak).max() < _NEGLIGIBLE:
             break
+    return out
+
+
+def input_regressors(
+    A: ArrayLike, C: ArrayLike, u: ArrayLike, start: int = 0, stop: int | None = None
+) -> NDArray[np.float64]:
+    """Responses to the unit input matrices: ``y = sum_ij B_ij R[:, :, i, j]`` from zero state.
+
+    ``R[k, :, i, j]`` is the output at sample ``k`` of ``x(k+1) = A x(k) + e_i u_j(k)``,
+    ``y = C x``: the output is linear in ``B``, and these are its regressors (shape
+    ``(stop - start, q, n, r)`` for the samples ``start .. stop - 1``).  Computed through the
+    modes (one ``lfilter`` per mode and input) like :func:`simulate`.
+
+    Examples
+    --------
+    >>> R = input_regressors([[0.5]], [[2.0]], np.array([1.0, 0.0, 0.0]))
+    >>> R[:, 0, 0, 0].tolist()
+    [0.0, 2.0, 1.0]
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 1:
+        u = u[:, None]
+    n, q, r = A.shape[0], C.shape[0], u.shape[1]
+    stop = u.shape[0] if stop is None else int(stop)
+    out = np.zeros((stop - start, q, n, r))
+    if n == 0:
+        return out
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < _MODAL_CONDITION_LIMIT:
+        CV = C @ V
+        Vinv = np.linalg.inv(V)
+        for j in range(r):
+            # w_l(k) = sum_{t<k} lam_l^(k-1-t) u_j(t): the modal state of a unit input.
+            w = np.empty((stop, n), dtype=complex)
+            for lnum in range(n):
+                w[:, lnum] = signal.lfilter([0.0, 1.0], [1.0, -lam[lnum]], u[:stop, j])
+            # R_j(k) = C V diag(w(k)) V^-1
+            out[:, :, :, j] = np.real(np.einsum("ql,kl,li->kqi", CV, w[start:], Vinv))
+        return out
+    for j in range(r):
+        Z = np.zeros((n, n))
+        for k in range(stop):
+            if k >= start:
+                out[k - start, :, :, j] = C @ Z
+            Z = A @ Z + np.eye(n) * u[k, j]
     return out
 
 

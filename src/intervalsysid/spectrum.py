@@ -13,10 +13,31 @@ not the occasional small value of a random input).
 The averaged ``"h1"`` estimator (Welch cross- over auto-spectrum, Hann window, half
 overlap) is an option and a departure from the paper: it trades frequency resolution (its
 grid has ``nperseg/2 + 1`` points) for variance.
+
+Several inputs: :func:`matrix_error_spectrum` gives the ``q x r`` matrix ``G_e(z_k)`` (and
+``ghat = G(z, p0) + G_e``) from one or more records with the same channels, each record's
+``y_e`` again its output minus the nominal response from zero initial state:
+
+- ``"h1"`` (the default for one record with ``r > 1`` inputs): the Welch-averaged
+  ``G_e = S_{y_e u} S_uu^-1`` (Hann window, half overlap, pooled over the records), with
+  the multiple coherence of each measured output with the inputs.  It needs inputs that
+  are not linearly related (e.g. independent white noises on the shakers).
+- ``"dft"`` (the default for ``R >= r`` records): per DFT bin ``G_e = [Y_e1 ... Y_eR]
+  [U_1 ... U_R]^-1``, a least-squares fit when ``R > r``: one record per shaker, or
+  several independent runs.  With one one-input record it is the paper's Eq. 9, and a
+  single SISO record gives exactly the numbers of :func:`error_spectrum` (both
+  estimators).
+
+A frequency is flagged (``g_e`` left 0, ``valid`` False) where an input has no energy
+(``input_floor`` as above, on each input) or where the input cross-power matrix (``S_uu``,
+or ``U U^H`` for ``"dft"``: the normal matrix of the least squares) has a condition number
+above ``condition_limit`` (default 1e8, i.e. 1e4 on the amplitudes): the inputs there are
+too close to linearly dependent for ``G_e`` to be resolved.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,10 +49,24 @@ from .errors import InputError
 from .identify.nominal import NominalModel
 from .simulate import simulate
 
-__all__ = ["DEFAULT_INPUT_FLOOR", "ErrorSpectrum", "error_spectrum"]
+__all__ = [
+    "DEFAULT_CONDITION_LIMIT",
+    "DEFAULT_INPUT_FLOOR",
+    "ErrorSpectrum",
+    "MatrixErrorSpectrum",
+    "error_spectrum",
+    "matrix_error_spectrum",
+]
 
 DEFAULT_INPUT_FLOOR = 1e-6
 """Input DFT magnitudes below this fraction of their RMS are flagged as carrying nothing."""
+
+DEFAULT_CONDITION_LIMIT = 1e8
+"""Largest condition number of the input cross-power matrix at a frequency kept in ``G_e``."""
+
+# An input whose standard deviation is below this fraction of its peak is constant up to
+# rounding (IOData refuses exactly constant inputs).
+_CONSTANT_INPUT = 1e-9
 
 # A nominal pole this close to the unit circle makes g(z, p0) unbounded on the DFT grid.
 _UNIT_CIRCLE_MARGIN = 1e-9
@@ -217,3 +252,464 @@ def error_spectrum(
         estimator=estimator,
         dt=data.dt,
     )
+
+
+@dataclass(frozen=True, repr=False)
+class MatrixErrorSpectrum:
+    """The estimated spectra of a ``q x r`` system on a frequency grid.
+
+    Attributes
+    ----------
+    frequency_hz : ndarray, shape (N_s,)
+    z : ndarray, shape (N_s,)
+        ``exp(j 2 pi f T)``.
+    g0 : ndarray, shape (N_s, q, r)
+        Nominal frequency response ``G(z_k, p0)``.
+    g_e : ndarray, shape (N_s, q, r)
+        Model-error spectrum (0 where flagged).
+    valid : ndarray of bool, shape (N_s,)
+        False where ``G_e`` was not computed: no input energy, or an ill-conditioned
+        input matrix.
+    ill_conditioned : ndarray of bool, shape (N_s,)
+        The frequencies with input energy that were flagged for their condition number.
+    condition : ndarray, shape (N_s,)
+        Condition number of the input cross-power matrix: ``S_uu`` (``"h1"``) or
+        ``U U^H`` (``"dft"``, the square of the condition of ``U``); ``inf`` if singular.
+    input_magnitude : ndarray, shape (N_s, r)
+        ``sqrt`` of the diagonal of that matrix: ``|DFT(u_j)|`` (root-sum-square over the
+        records) or ``sqrt(P_uu)``.
+    coherence : ndarray, shape (N_s, q), or None
+        Multiple coherence of each measured output with the inputs (``"h1"``; NaN where
+        flagged); None for ``"dft"``, where it does not apply.
+    y_e : tuple of ndarray, shape (N, q) each
+        Output error in time of each record.
+    estimator : str
+        ``"dft"`` or ``"h1"``.
+    dt : float
+    condition_limit : float
+        The limit the condition numbers were held to.
+    input_names, output_names : tuple of str
+    """
+
+    frequency_hz: NDArray[np.float64]
+    z: NDArray[np.complex128]
+    g0: NDArray[np.complex128]
+    g_e: NDArray[np.complex128]
+    valid: NDArray[np.bool_]
+    ill_conditioned: NDArray[np.bool_]
+    condition: NDArray[np.float64]
+    input_magnitude: NDArray[np.float64]
+    coherence: NDArray[np.float64] | None
+    y_e: tuple[NDArray[np.float64], ...]
+    estimator: str
+    dt: float
+    condition_limit: float
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+    @property
+    def g_hat(self) -> NDArray[np.complex128]:
+        """``ghat = g0 + g_e`` (Eq. 10), shape ``(N_s, q, r)``."""
+        return self.g0 + self.g_e
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(q, r)``: outputs and inputs."""
+        return int(self.g0.shape[1]), int(self.g0.shape[2])
+
+    @property
+    def records(self) -> int:
+        return len(self.y_e)
+
+    @property
+    def flagged(self) -> NDArray[np.int64]:
+        """Indices of the frequencies left out of ``g_e``."""
+        return np.flatnonzero(~self.valid)
+
+    @property
+    def nyquist_hz(self) -> float:
+        return 0.5 / self.dt
+
+    @property
+    def resolution_hz(self) -> float:
+        return float(self.frequency_hz[1] - self.frequency_hz[0])
+
+    @property
+    def warnings(self) -> list[str]:
+        """What a user must know about the spectrum."""
+        out = []
+        silent = int(np.count_nonzero(~self.valid & ~self.ill_conditioned))
+        if silent:
+            out.append(
+                f"{silent} frequencies carry no energy on some input and were left out of g_e"
+            )
+        bad = int(np.count_nonzero(self.ill_conditioned))
+        if bad:
+            out.append(
+                f"{bad} frequencies have an ill-conditioned input matrix (condition above "
+                f"{self.condition_limit:g}) and were left out of g_e"
+            )
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a terminal or a notebook."""
+        q, r = self.shape
+        ge = np.abs(self.g_e[self.valid])
+        cond = self.condition[self.valid]
+        lines = [
+            f"model-error spectrum ({self.estimator}) of {q} output(s) x {r} input(s) from "
+            f"{self.records} record(s) on {self.frequency_hz.size} frequencies to "
+            f"{self.nyquist_hz:g} Hz, resolution {self.resolution_hz:.3g} Hz",
+            f"median |g_e| {np.median(ge) if ge.size else float('nan'):.3g}, median condition "
+            f"{np.median(cond) if cond.size else float('nan'):.3g}, {self.flagged.size} "
+            f"frequencies flagged ({int(np.count_nonzero(self.ill_conditioned))} "
+            "ill-conditioned)",
+        ]
+        if self.coherence is not None and self.valid.any():
+            med = np.median(self.coherence[self.valid], axis=0)
+            lines.append(
+                "median multiple coherence per output: "
+                + ", ".join(f"{n} {c:.3f}" for n, c in zip(self.output_names, med, strict=True))
+            )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<MatrixErrorSpectrum: {self.summary().splitlines()[0]}>"
+
+
+def _as_records(records: IOData | Sequence[IOData]) -> list[IOData]:
+    recs = [records] if isinstance(records, IOData) else list(records)
+    if not recs:
+        raise InputError("no records given: pass one IOData record or a list of them")
+    for k, rec in enumerate(recs, 1):
+        if not isinstance(rec, IOData):
+            raise InputError(
+                f"record {k} is a {type(rec).__name__}, not an IOData: load it with load_data"
+            )
+    first = recs[0]
+    for k, rec in enumerate(recs[1:], 2):
+        if rec.input_names != first.input_names or rec.output_names != first.output_names:
+            raise InputError(
+                f"record {k} has channels {list(rec.input_names)} -> {list(rec.output_names)}, "
+                f"record 1 {list(first.input_names)} -> {list(first.output_names)}: give "
+                "every record the same inputs and outputs, in the same order"
+            )
+        if rec.samples != first.samples:
+            raise InputError(
+                f"record {k} has {rec.samples} samples, record 1 {first.samples}: cut the "
+                "records to a common length"
+            )
+        if rec.dt != first.dt:
+            raise InputError(
+                f"record {k} is sampled at dt = {rec.dt:g} s, record 1 at {first.dt:g} s: "
+                "resample the records to a common sampling period"
+            )
+    return recs
+
+
+def _check_inputs(recs: list[IOData]) -> None:
+    for k, rec in enumerate(recs, 1):
+        where = f" of record {k}" if len(recs) > 1 else ""
+        names = rec.input_names
+        for c in range(rec.inputs):
+            col = rec.u[:, c]
+            if np.std(col) <= _CONSTANT_INPUT * np.max(np.abs(col)):
+                raise InputError(
+                    f"input '{names[c]}'{where} is constant up to rounding: it excites no "
+                    "dynamics; drop it or record a varying (e.g. random) input"
+                )
+        for a in range(rec.inputs):
+            for b in range(a + 1, rec.inputs):
+                if np.array_equal(rec.u[:, a], rec.u[:, b]):
+                    raise InputError(
+                        f"inputs '{names[a]}' and '{names[b]}'{where} are identical (a "
+                        "repeated channel): their effects cannot be told apart; drop one"
+                    )
+
+
+def _check_nominal(nominal: NominalModel, q: int, r: int) -> None:
+    if nominal.num.shape[:2] != (q, r):
+        q0, r0 = nominal.num.shape[:2]
+        raise InputError(
+            f"the nominal model has {q0} output(s) x {r0} input(s), the records {q} x {r}: "
+            "identify the nominal model from records with the same channels"
+        )
+    radius = np.abs(nominal.poles)
+    if radius.size and np.any(np.abs(radius - 1.0) < _UNIT_CIRCLE_MARGIN):
+        raise InputError(
+            "the nominal model has a pole on the unit circle (|z| = "
+            f"{radius[np.argmin(np.abs(radius - 1))]:.12g}): its frequency response is "
+            "unbounded there; lower --order or use a longer record"
+        )
+
+
+def _output_error(rec: IOData, nominal: NominalModel) -> NDArray[np.float64]:
+    # An unstable nominal model may diverge: that is reported below, not as a RuntimeWarning.
+    with np.errstate(over="ignore", invalid="ignore"):
+        yhat = simulate(nominal.A, nominal.B, nominal.C, nominal.D, rec.u)
+        y_e = rec.y - yhat  # Eq. 8
+    if not np.all(np.isfinite(y_e)):
+        radius = np.abs(nominal.poles)
+        raise InputError(
+            f"the nominal model is unstable (pole modulus up to {radius.max():.6g}) and its "
+            "simulated response diverges over the record: the model-error spectrum is "
+            "meaningless; lower --order or use a longer record"
+        )
+    return y_e
+
+
+def _condition(gram: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Condition numbers of a stack of Hermitian positive semi-definite matrices."""
+    ev = np.linalg.eigvalsh(gram)  # ascending
+    top, low = ev[:, -1], ev[:, 0]
+    out = np.full(ev.shape[0], np.inf)
+    ok = low > 0
+    out[ok] = top[ok] / low[ok]
+    return out
+
+
+def _singular_everywhere(r: int, limit: float, how: str) -> InputError:
+    return InputError(
+        f"the {r} inputs are not independently excited: {how} is singular (condition above "
+        f"{limit:g}) at every frequency with input energy, so there are more inputs than "
+        "independent excitations; record one experiment per shaker (estimator 'dft' with "
+        "one record per input) or drive the inputs with independent signals"
+    )
+
+
+def matrix_error_spectrum(
+    records: IOData | Sequence[IOData],
+    nominal: NominalModel,
+    estimator: str | None = None,
+    input_floor: float = DEFAULT_INPUT_FLOOR,
+    segment_length: int | None = None,
+    condition_limit: float = DEFAULT_CONDITION_LIMIT,
+) -> MatrixErrorSpectrum:
+    """Model-error spectrum ``G_e`` of ``q x r`` records against their nominal model.
+
+    Parameters
+    ----------
+    records : IOData or sequence of IOData
+        One record, or several (one per experiment) with the same inputs and outputs,
+        sampling period and length.
+    nominal : NominalModel
+        The nominal model: its state space gives each record's ``yhat``, its transfer
+        function ``g0``; it must have the records' ``q x r`` channels.
+    estimator : {"dft", "h1"}, optional
+        ``"dft"`` (per-bin ratio or least squares over ``R >= r`` records) or ``"h1"``
+        (Welch cross-spectra, one or more records).  Default ``"dft"`` when there are at
+        least as many records as inputs, ``"h1"`` otherwise.
+    input_floor : float
+        Relative level below which an input's DFT magnitude (or ``sqrt(P_uu)``) is
+        flagged, per input (as :func:`error_spectrum`).
+    segment_length : int, optional
+        Welch segment length for ``"h1"`` (default ``N // 4``).
+    condition_limit : float
+        Largest condition number of ``S_uu`` (``"h1"``) or ``U U^H`` (``"dft"``) at a kept
+        frequency, ``> 1``.
+
+    Returns
+    -------
+    MatrixErrorSpectrum
+
+    Raises
+    ------
+    InputError
+        Records that differ in channels, length or sampling period; a constant or repeated
+        input; inputs that are linearly dependent at every frequency; fewer records than
+        inputs for ``"dft"``; too few Welch segments for ``"h1"``; a nominal model with
+        other channels, a pole on the unit circle or a diverging response.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import modal
+    >>> from intervalsysid.identify.nominal import identify_nominal
+    >>> rec = modal.generate(seed=0, samples=4096)
+    >>> nom = identify_nominal(rec.data, 10)
+    >>> spec = matrix_error_spectrum(rec.data, nom, segment_length=1024)
+    >>> spec.estimator, spec.g_e.shape, spec.coherence.shape
+    ('h1', (513, 6, 2), (513, 6))
+    >>> runs = modal.generate_per_shaker(seed=0, samples=4096)
+    >>> both = matrix_error_spectrum([r.data for r in runs], nom)
+    >>> both.estimator, both.g_e.shape, both.coherence is None
+    ('dft', (2049, 6, 2), True)
+    """
+    recs = _as_records(records)
+    first = recs[0]
+    q, r, R = first.outputs, first.inputs, len(recs)
+    if estimator is None:
+        estimator = "dft" if R >= r else "h1"
+    if estimator not in ("dft", "h1"):
+        raise InputError(f"unknown estimator '{estimator}': use 'dft' or 'h1'")
+    if not np.isfinite(input_floor) or input_floor < 0:
+        raise InputError(f"input floor {input_floor!r} must be >= 0")
+    if not (np.isfinite(condition_limit) and condition_limit > 1):
+        raise InputError(
+            f"condition limit {condition_limit!r} must be a finite number above 1: e.g. 1e8"
+        )
+    _check_nominal(nominal, q, r)
+    _check_inputs(recs)
+    N, dt = first.samples, first.dt
+
+    if R == 1 and q == 1 and r == 1:
+        # The SISO record: exactly the paper's estimate (and the SISO H1).
+        siso = error_spectrum(first, nominal, estimator, input_floor, segment_length)
+        Ns = siso.frequency_hz.size
+        coherence = None
+        if estimator == "h1":
+            nper = int(segment_length) if segment_length else max(N // 4, 16)
+            coherence = _coherence_1x1(first, nper, siso.valid)
+        return MatrixErrorSpectrum(
+            frequency_hz=siso.frequency_hz,
+            z=siso.z,
+            g0=siso.g0.reshape(Ns, 1, 1),
+            g_e=siso.g_e.reshape(Ns, 1, 1),
+            valid=siso.valid,
+            ill_conditioned=np.zeros(Ns, dtype=bool),
+            condition=np.where(siso.input_magnitude > 0, 1.0, np.inf),
+            input_magnitude=siso.input_magnitude.reshape(Ns, 1),
+            coherence=coherence,
+            y_e=(siso.y_e.reshape(N, 1),),
+            estimator=estimator,
+            dt=dt,
+            condition_limit=float(condition_limit),
+            input_names=first.input_names,
+            output_names=first.output_names,
+        )
+
+    y_e = tuple(_output_error(rec, nominal) for rec in recs)
+    coherence = None
+    if estimator == "dft":
+        if R < r:
+            raise InputError(
+                f"estimator 'dft' needs at least as many records as inputs ({R} record(s), "
+                f"{r} inputs): give one record per shaker, or use estimator 'h1' for a "
+                "record with independently driven inputs"
+            )
+        f = np.fft.rfftfreq(N, dt)
+        U = np.stack([np.fft.rfft(rec.u, axis=0) for rec in recs], axis=-1)  # (Ns, r, R)
+        Ye = np.stack([np.fft.rfft(ye, axis=0) for ye in y_e], axis=-1)  # (Ns, q, R)
+        gram = U @ np.conj(np.swapaxes(U, 1, 2))  # (Ns, r, r)
+        how = "the matrix of the records' input DFTs"
+    else:
+        nper = int(segment_length) if segment_length else max(N // 4, 16)
+        if nper < 8 or nper > N:
+            raise InputError(f"segment length {nper} must be between 8 and the record length {N}")
+        segments = R * ((N - nper) // (nper - nper // 2) + 1)
+        if segments < r:
+            raise InputError(
+                f"segment length {nper} gives {segments} Welch segment(s), fewer than the {r} "
+                "inputs: S_uu cannot be inverted; use a shorter segment length"
+            )
+        f, gram, Syu = _cross_spectra(
+            [(rec.u, ye) for rec, ye in zip(recs, y_e, strict=True)], nper, dt
+        )
+        how = "the input cross-spectral matrix S_uu"
+    energy = np.real(np.einsum("kjj->kj", gram))  # (Ns, r)
+    mag = np.sqrt(np.maximum(energy, 0.0))
+    has_energy = np.all(energy > (input_floor**2) * np.mean(energy, axis=0), axis=1)
+    condition = _condition(gram)
+    ill = has_energy & ~(condition <= condition_limit)
+    valid = has_energy & ~ill
+    if r > 1 and has_energy.any() and not valid.any():
+        raise _singular_everywhere(r, condition_limit, how)
+    g_e = np.zeros((f.size, q, r), dtype=complex)
+    if estimator == "dft":
+        Uv, Yv = U[valid], Ye[valid]
+        if R == r:
+            # G U = Y_e, i.e. U^T G^T = Y_e^T.
+            g_e[valid] = np.swapaxes(
+                np.linalg.solve(np.swapaxes(Uv, 1, 2), np.swapaxes(Yv, 1, 2)), 1, 2
+            )
+        else:
+            g_e[valid] = Yv @ np.linalg.pinv(Uv)  # least squares over the records
+    else:
+        # G S_uu = S_{y_e u}, i.e. S_uu^T G^T = S_{y_e u}^T.
+        Sv = gram[valid]
+        g_e[valid] = np.swapaxes(
+            np.linalg.solve(np.swapaxes(Sv, 1, 2), np.swapaxes(Syu[valid], 1, 2)), 1, 2
+        )
+        coherence = _multiple_coherence(recs, nper, gram, valid)
+    z = np.exp(2j * np.pi * f * dt)
+    g0 = nominal.frequency_response(f)
+    return MatrixErrorSpectrum(
+        frequency_hz=np.asarray(f, dtype=float),
+        z=z,
+        g0=g0,
+        g_e=g_e,
+        valid=valid,
+        ill_conditioned=ill,
+        condition=condition,
+        input_magnitude=mag,
+        coherence=coherence,
+        y_e=y_e,
+        estimator=estimator,
+        dt=dt,
+        condition_limit=float(condition_limit),
+        input_names=first.input_names,
+        output_names=first.output_names,
+    )
+
+
+def _cross_spectra(
+    pairs: list[tuple[NDArray[np.float64], NDArray[np.float64]]], nper: int, dt: float
+) -> tuple[NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128]]:
+    """Welch ``S_uu`` (Ns, r, r) and ``S_yu`` (Ns, q, r), averaged over the records.
+
+    scipy's ``csd(x, y)`` is ``conj(X) Y``: ``S_uu[j, l] = E[U_j conj(U_l)]`` is
+    ``csd(u_l, u_j)`` and ``S_yu[i, j] = E[Y_i conj(U_j)]`` is ``csd(u_j, y_i)``, so that
+    ``G S_uu = S_yu`` for ``y = G u``.
+    """
+    fs = 1.0 / dt
+    Suu: NDArray[np.complex128] | None = None
+    Syu: NDArray[np.complex128] | None = None
+    f = np.zeros(0)
+    for u, y in pairs:
+        r, q = u.shape[1], y.shape[1]
+        for j in range(r):
+            for ll in range(r):
+                f, P = signal.csd(u[:, ll], u[:, j], fs=fs, nperseg=nper)
+                if Suu is None:
+                    Suu = np.zeros((f.size, r, r), dtype=complex)
+                Suu[:, j, ll] += P / len(pairs)
+            for i in range(q):
+                _, P = signal.csd(u[:, j], y[:, i], fs=fs, nperseg=nper)
+                if Syu is None:
+                    Syu = np.zeros((f.size, q, r), dtype=complex)
+                Syu[:, i, j] += P / len(pairs)
+    assert Suu is not None and Syu is not None
+    return f, Suu, Syu
+
+
+def _multiple_coherence(
+    recs: list[IOData], nper: int, Suu: NDArray[np.complex128], valid: NDArray[np.bool_]
+) -> NDArray[np.float64]:
+    """``gamma_i^2 = S_{y_i u} S_uu^-1 S_{u y_i} / S_{y_i y_i}`` of each measured output."""
+    _, _, Syu = _cross_spectra([(rec.u, rec.y) for rec in recs], nper, recs[0].dt)
+    Syy = np.zeros(Syu.shape[:2])
+    for rec in recs:
+        for i in range(rec.outputs):
+            _, P = signal.welch(rec.y[:, i], fs=1.0 / rec.dt, nperseg=nper)
+            Syy[:, i] += P / len(recs)
+    out = np.full(Syy.shape, np.nan)
+    Sv, Pv = Suu[valid], Syu[valid]
+    # H = S_yu S_uu^-1; the explained power of output i is H_i S_uu H_i^H = H_i S_{u y_i}.
+    H = np.swapaxes(np.linalg.solve(np.swapaxes(Sv, 1, 2), np.swapaxes(Pv, 1, 2)), 1, 2)
+    explained = np.real(np.einsum("kij,kij->ki", H, np.conj(Pv)))
+    power = Syy[valid]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[valid] = np.where(power > 0, explained / power, 0.0)
+    return out
+
+
+def _coherence_1x1(rec: IOData, nper: int, valid: NDArray[np.bool_]) -> NDArray[np.float64]:
+    fs = 1.0 / rec.dt
+    _, Puu = signal.welch(rec.u[:, 0], fs=fs, nperseg=nper)
+    _, Pyy = signal.welch(rec.y[:, 0], fs=fs, nperseg=nper)
+    _, Puy = signal.csd(rec.u[:, 0], rec.y[:, 0], fs=fs, nperseg=nper)
+    out = np.full((Puu.size, 1), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[valid, 0] = np.where(
+            Pyy[valid] > 0, np.abs(Puy[valid]) ** 2 / (Puu[valid] * Pyy[valid]), 0.0
+        )
+    return out

@@ -1,8 +1,9 @@
-"""Built-in examples: the paper's Mini-Mast benchmark and a real data set (DaISy robot arm).
+"""Built-in examples: the paper's Mini-Mast benchmark and three measured DaISy records.
 
 ``minimast`` rebuilds the paper's actual model and generates seeded data from it;
-``robot_arm_path()`` locates the DaISy robot-arm record shipped with the package
-(BSD-3 licence in ``data/LICENSE-SLICOT``).
+``robot_arm_path()``, ``flexible_structure_path()`` and ``cd_player_arm_path()`` locate the
+DaISy records shipped with the package (BSD-3 licence in ``data/LICENSE-SLICOT``; cite
+DaISy, De Moor et al., where you use them).
 """
 
 from __future__ import annotations
@@ -10,7 +11,11 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["robot_arm_path"]
+__all__ = ["cd_player_arm_path", "flexible_structure_path", "robot_arm_path"]
+
+
+def _data(name: str) -> Path:
+    return Path(str(resources.files("intervalsysid.examples").joinpath(f"data/{name}")))
 
 
 def robot_arm_path() -> Path:
@@ -24,4 +29,34 @@ def robot_arm_path() -> Path:
     >>> robot_arm_path().name
     'robot_arm_dat.mat'
     """
-    return Path(str(resources.files("intervalsysid.examples").joinpath("data/robot_arm_dat.mat")))
+    return _data("robot_arm_dat.mat")
+
+
+def flexible_structure_path() -> Path:
+    """Path of ``flexible_structure_dat.mat`` (DaISy 96-013): a steel subframe, 8523 samples.
+
+    Columns 1-2 of the matrix ``flexible_structure_dat`` are two shaker forces (white-noise
+    inputs), columns 3-30 the 28 accelerometers; sampled at 1024 Hz (dt = 1/1024 s).  Load
+    it with ``load_data(flexible_structure_path(), inputs="flexible_structure_dat:1-2",
+    outputs="flexible_structure_dat:3-30", dt=1 / 1024)`` (all 28 sensors).
+
+    Examples
+    --------
+    >>> flexible_structure_path().name
+    'flexible_structure_dat.mat'
+    """
+    return _data("flexible_structure_dat.mat")
+
+
+def cd_player_arm_path() -> Path:
+    """Path of ``CD_player_arm_dat.mat`` (DaISy 96-007): the arm of a CD player, 2048 samples.
+
+    Columns 1-2 of the matrix ``CD_player_arm_dat`` are the two inputs, columns 3-4 the two
+    outputs; no sampling period is given (use dt = 1).
+
+    Examples
+    --------
+    >>> cd_player_arm_path().name
+    'CD_player_arm_dat.mat'
+    """
+    return _data("CD_player_arm_dat.mat")

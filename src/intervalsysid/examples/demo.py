@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 from ..results import QuantifyResult
 
-__all__ = ["DemoRun", "example_run", "minimast_demo", "paper_bound"]
+__all__ = ["DemoRun", "example_mimo_run", "example_run", "minimast_demo", "paper_bound"]
 
 
 def paper_bound() -> float:
@@ -53,6 +53,28 @@ def example_run() -> QuantifyResult:
         data,
         IdentifySettings(6, num_degree=5),
         UncertaintySettings(bound=paper_bound(), bootstrap=0),
+    )
+
+
+@functools.cache
+def example_mimo_run(analyze: bool = False) -> Any:
+    """A small multi-channel run for examples: the modal benchmark (2 x 6), seed 0.
+
+    Order 10 (the benchmark's five modes), 4096 samples, the H1 spectrum, no bootstrap;
+    computed once per process.
+
+    Examples
+    --------
+    >>> res = example_mimo_run()
+    >>> res.spectrum.shape, res.nominal.order
+    ((6, 2), 10)
+    """
+    from ..multichannel import quantify_multichannel
+    from . import modal
+
+    data = modal.generate(seed=0, samples=4096).data
+    return quantify_multichannel(
+        data, IdentifySettings(10), UncertaintySettings(bootstrap=0), analyze=analyze
     )
 
 

@@ -78,6 +78,8 @@ def surrogate_residual(
     True
     """
     e = np.asarray(y_e, dtype=float)
+    if e.ndim == 2:
+        return _surrogate_channels(e, rng, method, block_length)
     n = e.size
     if method == "phase":
         E = np.fft.rfft(e)
@@ -100,6 +102,39 @@ def surrogate_residual(
         L = min(L, n)
         starts = rng.integers(0, n - L + 1, size=-(-n // L))
         return np.concatenate([e[s : s + L] for s in starts])[:n]
+    raise InputError(f"unknown resampling '{method}': use 'phase' or 'block'")
+
+
+def _surrogate_channels(
+    e: NDArray[np.float64], rng: np.random.Generator, method: str, block_length: int | None
+) -> NDArray[np.float64]:
+    """A surrogate of several output channels at once, shape ``(N, q)``.
+
+    The channels share the random phases (or Gaussian factors, or blocks), so that the
+    surrogate keeps their cross-spectra as well as each one's spectrum: the output errors
+    of a structure's sensors are correlated (one unmeasured force drives them all).
+    """
+    n = e.shape[0]
+    if method in ("phase", "gaussian"):
+        E = np.fft.rfft(e, axis=0)
+        if method == "phase":
+            phases = rng.uniform(0.0, 2.0 * np.pi, E.shape[0])
+            factor = np.exp(1j * phases)[:, None] * np.ones((1, e.shape[1]))
+            # DC and Nyquist stay real, each channel with its own sign.
+            factor[0] = np.where(E[0].real >= 0, 1.0, -1.0)
+            if n % 2 == 0:
+                factor[-1] = np.where(E[-1].real >= 0, 1.0, -1.0)
+            return np.fft.irfft(np.abs(E) * factor, n=n, axis=0)
+        xi = (rng.standard_normal(E.shape[0]) + 1j * rng.standard_normal(E.shape[0])) / np.sqrt(2)
+        xi[0] = xi[0].real * np.sqrt(2)
+        if n % 2 == 0:
+            xi[-1] = xi[-1].real * np.sqrt(2)
+        return np.fft.irfft(np.abs(E) * xi[:, None], n=n, axis=0)
+    if method == "block":
+        L = int(block_length) if block_length else max(1, round(4 * n ** (1.0 / 3.0)))
+        L = min(L, n)
+        starts = rng.integers(0, n - L + 1, size=-(-n // L))
+        return np.concatenate([e[s : s + L] for s in starts], axis=0)[:n]
     raise InputError(f"unknown resampling '{method}': use 'phase' or 'block'")
 
 
@@ -211,7 +246,7 @@ def _identify(st: DrawState, y: NDArray[np.float64]) -> tuple[NominalModel | Non
     try:
         # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
         model = identify_nominal(
-            IOData(u=st.u, y=y[:, None], dt=st.dt), **st.settings, solver=OKID_SOLVER
+            IOData(u=st.u, y=_columns(y), dt=st.dt), **st.settings, solver=OKID_SOLVER
         )
     except InputError as exc:
         return None, str(exc)
@@ -233,7 +268,7 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
         return b, None, False, reason, None
     inner = None
     if b < st.inner_for:
-        data_b = IOData(u=st.u, y=y[:, None], dt=st.dt)
+        data_b = IOData(u=st.u, y=_columns(y), dt=st.dt)
         try:
             yhat_b = _response_with_initial_state(model, data_b)
         except InputError:
@@ -248,6 +283,10 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
                 rows.append(m_i.parameters())
         inner = np.array(rows)
     return b, model.parameters(), model.stable, "", inner
+
+
+def _columns(y: NDArray[np.float64]) -> NDArray[np.float64]:
+    return y[:, None] if y.ndim == 1 else y
 
 
 def draw_range(st: DrawState | None, draws: range) -> list[DrawResult]:
@@ -266,6 +305,8 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     a Mini-Mast record started in steady state).  The free responses ``C A^k e_i`` of the
     unit initial states are the regressors of the initial state.
     """
+    if data.outputs > 1:
+        return _response_with_initial_state_channels(nominal, data)
     forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
     free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
     if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
@@ -276,6 +317,28 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
             "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
         )
     x0, *_ = np.linalg.lstsq(free, data.y[:, 0] - forced, rcond=None)
+    return forced + free @ x0
+
+
+def _response_with_initial_state_channels(
+    nominal: NominalModel, data: IOData
+) -> NDArray[np.float64]:
+    """:func:`_response_with_initial_state` of a multi-output record, shape ``(N, q)``."""
+    forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)
+    free = free_response(nominal.A, nominal.C, data.samples)  # (N, q, n)
+    if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
+        radius = float(np.max(np.abs(nominal.poles)))
+        raise InputError(
+            f"the model is unstable (pole radius {radius:.4g}) and its response overflows "
+            f"over {data.samples} samples, so no redraw can be made around it: lower "
+            "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
+        )
+    # Each channel weighted by its RMS, as the output-error fit of B and D is.
+    w = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
+    n = nominal.order
+    x0, *_ = np.linalg.lstsq(
+        (free * w[None, :, None]).reshape(-1, n), ((data.y - forced) * w).reshape(-1), rcond=None
+    )
     return forced + free @ x0
 
 
@@ -341,26 +404,30 @@ def bootstrap_nominal(
         raise InputError(f"unknown resampling '{resampling}': use 'phase' or 'block'")
     if block_length is not None and not (1 <= int(block_length) <= data.samples):
         raise InputError(f"block length {block_length!r} must be between 1 and the record length")
-    if data.inputs != 1 or data.outputs != 1:
-        raise InputError("the bootstrap is built for one input and one output")
+    siso = data.inputs == 1 and data.outputs == 1
     yhat = _response_with_initial_state(nominal, data)
+    # One output: shape (N,) (the single-channel path, unchanged); several: (N, q).
+    y_e = (data.y[:, 0] if data.outputs == 1 else data.y) - yhat
+    settings: dict[str, Any] = {
+        "order": nominal.order,
+        "num_degree": nominal.num_degree,
+        "observer_order": nominal.observer_order,
+        "hankel_rows": nominal.hankel_rows,
+        "hankel_cols": nominal.hankel_cols,
+    }
+    if not siso:  # the same estimator of B and D as the nominal model
+        settings["input_matrices"] = nominal.input_matrices
     state = DrawState(
         u=data.u,
         dt=data.dt,
         yhat=yhat,
-        y_e=data.y[:, 0] - yhat,
+        y_e=y_e,
         seed=int(seed),
         method=resampling,
         block_length=block_length,
         inner=int(inner),
         inner_for=min(int(inner_for), B) if inner else 0,
-        settings={
-            "order": nominal.order,
-            "num_degree": nominal.num_degree,
-            "observer_order": nominal.observer_order,
-            "hankel_rows": nominal.hankel_rows,
-            "hankel_cols": nominal.hankel_cols,
-        },
+        settings=settings,
     )
     # Tasks: one per draw with a second level (heavy), the light ones in a few chunks.
     heavy = [range(b, b + 1) for b in range(state.inner_for)]
@@ -410,7 +477,7 @@ def bootstrap_nominal(
             f"{failed[0]['reason']}): the identification is not robust for this record; "
             "lower --order or use a longer record"
         )
-    n_p = nominal.order + nominal.num_degree + 1
+    n_p = nominal.parameters().size
     inner_sets = [r[4] for r in results if r[4] is not None]
     inner_of = [r[1] for r in results if r[4] is not None]
     return BootstrapDraws(

@@ -25,10 +25,14 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..interval.poles import continuous_pole, damping_ratio, natural_frequency
 
-__all__ = ["ERAResult", "Mode", "default_hankel_shape", "era", "modal_table"]
+__all__ = ["MAX_HANKEL_SIZE", "ERAResult", "Mode", "default_hankel_shape", "era", "modal_table"]
 
 # Singular values below this fraction of the largest are rounding, not states.
 _RANK_TOLERANCE = 1e-13
+
+
+MAX_HANKEL_SIZE = 5000
+"""Most rows or columns of the ERA Hankel matrix (its SVD then takes about a minute)."""
 
 
 def default_hankel_shape(
@@ -36,11 +40,16 @@ def default_hankel_shape(
 ) -> tuple[int, int]:
     """Default block rows and block columns of ``H(0)``.
 
-    Ten times the number of blocks needed to hold ``order`` states in each direction, at
-    least twice the OKID observer order, and at least 20.  A Hankel matrix much larger than
-    the order averages the noise in the Markov parameters over many lags (Juang's guidance
-    is rows ``>= 10 m / q``); a window shorter than about ``2 p`` lags throws away what an
-    observer of order ``p`` determined.  Measured on the Mini-Mast benchmark
+    Ten times the order in each direction, at least twice the OKID observer order, and at
+    least 20, whatever the number of channels; the rows are capped at
+    ``MAX_HANKEL_SIZE / outputs`` and the columns at ``MAX_HANKEL_SIZE / inputs`` (never below
+    what the order needs).  A Hankel matrix much larger than the order averages the noise in
+    the Markov parameters over many lags (Juang's guidance is rows ``>= 10 m / q``); a window
+    shorter than about ``2 p`` lags throws away what an observer of order ``p`` determined.
+    The window is the same number of *lags* with one sensor or 28: lightly damped structures
+    need a long window in time, which dividing by the number of channels would shorten (on
+    the DaISy flexible structure at 2 x 4 and order 20, 50 x 100 blocks give a cross-validated
+    fit of 75 %, 200 x 200 blocks 84 %, docs/mimo.md).  Measured on the Mini-Mast benchmark
     (``docs/identification.md``): with ``p = 24``, 30 block rows give a median pole error of
     2.1e-4, 60 give 2.0e-4, 20 give 4.1e-4.
 
@@ -50,9 +59,12 @@ def default_hankel_shape(
     (60, 60)
     >>> default_hankel_shape(6, 1, 1, observer_order=48)
     (96, 96)
+    >>> default_hankel_shape(20, 28, 2)
+    (178, 200)
     """
-    rows = max(10 * -(-order // outputs), 2 * observer_order, 20)
-    cols = max(10 * -(-order // inputs), 2 * observer_order, 20)
+    base = max(10 * int(order), 2 * int(observer_order), 20)
+    rows = max(min(base, MAX_HANKEL_SIZE // max(outputs, 1)), -(-order // max(outputs, 1)))
+    cols = max(min(base, MAX_HANKEL_SIZE // max(inputs, 1)), -(-order // max(inputs, 1)))
     return rows, cols
 
 

@@ -7,7 +7,7 @@ numerator degree, each defaulted from the order and the record when not given.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -17,8 +17,9 @@ from ..data import IOData
 from ..errors import InputError
 from ..simulate import simulate
 from ..transfer import params_from_tf, ss_to_tf
-from .era import Mode, default_hankel_shape, era, modal_table
-from .okid import OKIDResult, default_observer_order, okid
+from .era import MAX_HANKEL_SIZE, Mode, default_hankel_shape, era, modal_table
+from .okid import OKIDResult, default_observer_order, okid, system_markov
+from .outputerror import output_error_input_matrices
 
 __all__ = [
     "MAX_HANKEL_SIZE",
@@ -35,9 +36,6 @@ MAX_ORDER = 100
 MAX_OKID_UNKNOWNS = 4000
 """Most unknowns of one OKID least squares (``p (r + q) + r``): a million samples then cost
 about 4e12 operations."""
-
-MAX_HANKEL_SIZE = 5000
-"""Most rows or columns of the ERA Hankel matrix (its SVD then takes about a minute)."""
 
 # |D| below this many standard errors is indistinguishable from zero (about 0.3 % of
 # draws of a truly zero D pass it by chance).
@@ -69,6 +67,8 @@ class NominalModel:
         "rule": str}``.
     okid : OKIDResult
         The Markov-parameter fit behind the model.
+    input_matrices : str
+        Where ``B`` and ``D`` came from: ``"era"`` or ``"output-error"``.
     """
 
     A: NDArray[np.float64]
@@ -85,6 +85,7 @@ class NominalModel:
     hankel_cols: int
     feedthrough: dict[str, Any] = field(default_factory=dict)
     okid: OKIDResult | None = None
+    input_matrices: str = "era"
 
     @property
     def order(self) -> int:
@@ -110,9 +111,11 @@ class NominalModel:
         return bool(np.all(np.abs(self.poles) < 1.0))
 
     def parameters(self) -> NDArray[np.float64]:
-        """``p0 = [d_{m-1}, ..., d_0, n_M, ..., n_0]`` (Eq. 7) of a single-channel model."""
+        """``p0 = [d_{m-1}, ..., d_0, n_M, ..., n_0]`` (Eq. 7); with several channels
+        ``[d_{m-1}, ..., d_0, n_11, n_12, ..., n_qr]``, each numerator in descending powers,
+        outputs first (:func:`~intervalsysid.realize.matrix.matrix_parameters`)."""
         if not self.is_siso:
-            raise ValueError("the parameter vector of Eq. 7 is defined for one input and output")
+            return np.concatenate([self.den[1:], self.num.reshape(-1)])
         return params_from_tf(self.num[0, 0], self.den)
 
     def summary(self) -> str:
@@ -175,6 +178,7 @@ def identify_nominal(
     hankel_rows: int | None = None,
     hankel_cols: int | None = None,
     solver: str = "qr",
+    input_matrices: str = "auto",
 ) -> NominalModel:
     """Identify the nominal model of ``order`` states by OKID and ERA.
 
@@ -195,6 +199,13 @@ def identify_nominal(
     solver : {"qr", "gram"}
         How OKID solves its least squares (see :func:`~intervalsysid.identify.okid.okid`);
         the bootstrap uses ``"gram"``, 20 times faster on a million samples.
+    input_matrices : {"auto", "era", "output-error"}
+        Where ``B`` and ``D`` come from: ERA's first block column and ``Y_0`` (the paper's
+        method), or the output-error least squares of
+        :func:`~intervalsysid.identify.outputerror.output_error_input_matrices` with ERA's
+        ``A`` and ``C`` fixed.  ``"auto"`` (the default) is ``"era"`` for one input and one
+        output (the paper's model, unchanged) and ``"output-error"`` for several channels,
+        where ERA's ``B`` is the weak part (docs/mimo.md).
 
     Returns
     -------
@@ -269,13 +280,15 @@ def identify_nominal(
             f"limit of {MAX_HANKEL_SIZE} rows or columns: lower --hankel-rows/--hankel-cols"
         )
 
+    how_b = _input_matrices_rule(input_matrices, q, r)
     estimate_d = M != m - 1
     fit = okid(data.u, data.y, p, feedthrough=estimate_d, solver=solver)
     rule = "given" if M is not None else "auto"
     d_est = fit.D.copy()
     d_std = fit.d_std
     if M is None:
-        scale = np.max(np.abs(fit.markov(min(p, 10))[1:]))
+        # The size of the first few Markov parameters (the recursion: a scale only).
+        scale = np.max(np.abs(system_markov(fit.observer_markov, min(p, 10))[1:]))
         negligible = np.abs(d_est) <= 1e-9 * scale
         insignificant = (
             np.abs(d_est) < _FEEDTHROUGH_SIGNIFICANCE * d_std
@@ -287,10 +300,17 @@ def identify_nominal(
             estimate_d = False
     Y = fit.markov(rows + cols + 1)
     realized = era(Y, m, rows, cols)
+    if not estimate_d:
+        realized = replace(realized, D=np.zeros((q, r)))
+    if how_b == "output-error":
+        B, D, _ = output_error_input_matrices(
+            realized.A, realized.C, data.u, data.y, feedthrough=estimate_d
+        )
+        realized = replace(realized, B=B, D=D)
     num, den = ss_to_tf(
         realized.A, realized.B, realized.C, realized.D, strictly_proper=not estimate_d
     )
-    D = realized.D if estimate_d else np.zeros((q, r))
+    D = realized.D
     return NominalModel(
         A=realized.A,
         B=realized.B,
@@ -311,6 +331,7 @@ def identify_nominal(
             "D_std": d_std,
         },
         okid=fit,
+        input_matrices=how_b,
     )
 
 
@@ -335,6 +356,19 @@ def fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:
         spread = np.linalg.norm(data.y - data.y.mean(axis=0), axis=0)
         fit = 100.0 * (1.0 - err / spread)
     return np.where(spread > 0, fit, np.nan)
+
+
+INPUT_MATRIX_RULES = ("auto", "era", "output-error")
+
+
+def _input_matrices_rule(rule: str, outputs: int, inputs: int) -> str:
+    if rule not in INPUT_MATRIX_RULES:
+        raise InputError(
+            f"unknown input-matrix rule {rule!r}: use one of {', '.join(INPUT_MATRIX_RULES)}"
+        )
+    if rule == "auto":
+        return "era" if outputs * inputs == 1 else "output-error"
+    return rule
 
 
 def _positive_int(value: Any, what: str, flag: str, allow_zero: bool = False) -> int:

@@ -27,10 +27,21 @@ and the system Markov parameters follow from ``Ybar_i = [Ybar_i^(1), Ybar_i^(2)]
   ``O(N p^2)``), and its Cholesky factor is the QR's ``R``.  Squaring the condition number
   is harmless while it is small; above :data:`GRAM_CONDITION_LIMIT` (noise-free or
   nearly collinear data) the QR is used after all.
+- The recursion is the impulse response of the ARX model the fit estimated.  On noisy
+  records with many outputs (the DaISy flexible structure at 2 x 4 and beyond) that ARX
+  model can have roots outside the unit circle that are (nearly) cancelled in its transfer
+  function: exactly cancelled they would not show, but in floating point the recursion grows
+  like ``|lambda|^k`` and swamps the Hankel matrix (one or two singular values "above rounding
+  level", unstable ERA models).  When the ARX model has such roots,
+  :func:`causal_system_markov` is used instead: the impulse response of its stable part,
+  separated by an ordered Schur form, which is what the model's frequency response on the
+  unit circle determines as a causal sequence (docs/method.md, section 1).  A stable ARX model
+  (the usual single-channel case) keeps the recursion, bit for bit.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +50,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["GRAM_CONDITION_LIMIT", "OKIDResult", "default_observer_order", "okid", "system_markov"]
+__all__ = [
+    "DEFAULT_OKID_UNKNOWNS",
+    "GRAM_CONDITION_LIMIT",
+    "OKIDResult",
+    "arx_system",
+    "causal_system_markov",
+    "default_observer_order",
+    "okid",
+    "system_markov",
+]
 
 _BLOCK_ROWS = 1 << 16
 
@@ -52,22 +72,38 @@ _RCOND = 1e-11
 #: far below any spread a bootstrap measures.  Above it the QR is used.
 GRAM_CONDITION_LIMIT = 1e4
 
+#: Most unknowns per output the *default* observer order spends on memory beyond
+#: ``4 ceil(m / q)`` lags (see :func:`default_observer_order`).
+DEFAULT_OKID_UNKNOWNS = 400
+
 
 def default_observer_order(order: int, outputs: int, samples: int, inputs: int = 1) -> int:
     """The observer order used when none is given.
 
     Four times the number of output blocks needed to observe ``order`` states (``p q >= m``
     is the minimum for a deadbeat observer; noisy data need a longer observer to approach
-    the Kalman filter), at least 10, and small enough that the least squares stays
-    overdetermined by a factor of 10.
+    the Kalman filter), and at least 10; then, where that is more, up to twice the order as
+    long as the least squares keeps at most :data:`DEFAULT_OKID_UNKNOWNS` unknowns per output;
+    always small enough that the least squares stays overdetermined by a factor of 10.  The
+    "twice the order" matters with many outputs only: the Kalman filter of a lightly damped
+    structure needs a memory of its slowest mode whatever the number of sensors (on the modal
+    benchmark at 2 x 6 and order 10, ``p = 10`` gives the slowest mode 3.2 % damping for a
+    true 2.0 %, ``p = 20`` 2.08 %; docs/mimo.md), and the unknowns cap keeps 28 sensors
+    affordable (the cost grows as ``N (p (r + q))^2`` and every bootstrap redraw pays it).
+    With one output ``4 m >= 2 m``: the rule is the single-channel one, unchanged.
 
     Examples
     --------
     >>> default_observer_order(6, 1, 2000)
     24
+    >>> default_observer_order(10, 6, 4096, inputs=2)
+    20
+    >>> default_observer_order(20, 28, 8523, inputs=2)
+    13
     """
     minimum = -(-order // outputs)
-    p = max(4 * minimum, 10)
+    budget = DEFAULT_OKID_UNKNOWNS // (inputs + outputs)
+    p = max(4 * minimum, 10, min(2 * order, budget))
     per_lag = inputs + outputs
     # Keep (N - p) >= 10 * (unknowns per output) = 10 * (r + p (r + q)).
     cap = (samples - 10 * inputs) // (10 * per_lag + 1)
@@ -115,9 +151,21 @@ class OKIDResult:
         r = self.observer_markov.shape[2] - q
         return self.observer_markov[0, :, :r]
 
+    @functools.cached_property
+    def arx_radius(self) -> float:
+        """Largest modulus of the ARX model's roots (its poles: below 1 when stable)."""
+        A = arx_system(self.observer_markov)[0]
+        return float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
+
     def markov(self, count: int) -> NDArray[np.float64]:
-        """System Markov parameters ``Y_0 .. Y_count``; see :func:`system_markov`."""
-        return system_markov(self.observer_markov, count)
+        """System Markov parameters ``Y_0 .. Y_count``.
+
+        The recursion of :func:`system_markov` when the ARX model is stable, otherwise the
+        impulse response of its stable part (:func:`causal_system_markov`).
+        """
+        if self.arx_radius < 1.0:
+            return system_markov(self.observer_markov, count)
+        return causal_system_markov(self.observer_markov, count)
 
 
 def system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]:
@@ -155,6 +203,80 @@ def system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]
         # sum_{i=1..lags} Ybar_i^(2) Y_{k-i}
         acc = np.einsum("iab,ibc->ac", ybar_y[:lags], Y[k - 1 :: -1][:lags]) if lags else 0.0
         Y[k] = (ybar_u[k - 1] if k <= p else 0.0) + acc
+    return Y
+
+
+def arx_system(
+    observer_markov: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The ARX model behind the observer Markov parameters as a state space ``(A, B, C, D)``.
+
+    Block observer form of order ``p q``: ``x_1(k+1) = x_2(k) + Ybar_1 v(k)``, ...,
+    ``x_p(k+1) = Ybar_p v(k)``, ``y(k) = x_1(k) + D u(k)`` with ``v = [u; y]``, the
+    ``y``-feedback closed: ``A = Abar + Bbar^(2) C``, ``B = Bbar^(1) + Bbar^(2) D``.  Its
+    Markov parameters ``C A^(k-1) B`` are the recursion of :func:`system_markov`, and its
+    eigenvalues are the ARX roots.
+
+    Examples
+    --------
+    >>> ybar = np.array([[[0.0, 0.0]], [[1.0, 0.5]]])
+    >>> A, B, C, D = arx_system(ybar)
+    >>> A.tolist(), B.tolist()
+    ([[0.5]], [[1.0]])
+    """
+    obs = np.asarray(observer_markov, dtype=float)
+    p = obs.shape[0] - 1
+    q = obs.shape[1]
+    r = obs.shape[2] - q
+    n = p * q
+    A = np.zeros((n, n))
+    if p > 1:
+        A[: n - q, q:] = np.eye(n - q)
+    Bbar = obs[1:].reshape(n, r + q)  # rows: Ybar_1, ..., Ybar_p stacked
+    C = np.zeros((q, n))
+    C[:, :q] = np.eye(q)
+    D = obs[0, :, :r].copy()
+    A[:, :q] += Bbar[:, r:]
+    B = Bbar[:, :r] + Bbar[:, r:] @ D
+    return A, B, C, D
+
+
+def causal_system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]:
+    """Markov parameters of the stable part of the ARX model (its causal impulse response).
+
+    The ARX state space (:func:`arx_system`) is brought to real Schur form with the roots
+    inside the unit circle first, ``A = Q [[T11, T12], [0, T22]] Q^T``, and decoupled by the
+    Sylvester equation ``T11 X - X T22 = -T12``; the stable part ``(T11, B1 - X B2, C Q1)``
+    gives ``Y_k = C Q1 T11^(k-1) (B1 - X B2)``.  The unstable part is dropped: on the unit
+    circle it is an anti-causal sequence, not a response of a stable system.  With a stable ARX
+    model this equals :func:`system_markov` up to rounding.
+
+    Examples
+    --------
+    y(k) = 0.5 y(k-1) + u(k-1) has a stable ARX model: the same as the recursion.
+
+    >>> ybar = np.array([[[0.0, 0.0]], [[1.0, 0.5]]])
+    >>> np.round(causal_system_markov(ybar, 4)[:, 0, 0], 12).tolist()
+    [0.0, 1.0, 0.5, 0.25, 0.125]
+    """
+    A, B, C, D = arx_system(observer_markov)
+    q, r = D.shape
+    T, Q, ns = sla.schur(A, output="real", sort="iuc")
+    Y = np.zeros((count + 1, q, r))
+    Y[0] = D
+    if ns == 0:
+        return Y
+    Bq = Q.T @ B
+    B1, B2 = Bq[:ns], Bq[ns:]
+    if ns < A.shape[0]:
+        X = sla.solve_sylvester(T[:ns, :ns], -T[ns:, ns:], -T[:ns, ns:])
+        B1 = B1 - X @ B2
+    Cs = C @ Q[:, :ns]
+    T11 = T[:ns, :ns]
+    state = B1
+    for k in range(1, count + 1):
+        Y[k] = Cs @ state
+        state = T11 @ state
     return Y
 
 

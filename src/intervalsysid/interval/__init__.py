@@ -11,7 +11,11 @@ boxes (the family format of ``result.json``; see :mod:`.family`) is analysed exa
 * robust Schur / Hurwitz stability, margins, destabilising members, closed loop:
   :func:`family_stability`, :func:`robust_stability`, :func:`kharitonov_test`,
   :func:`zero_exclusion_sweep`, :func:`stability_margin`, :func:`edge_theorem_test`;
-* everything at once, in the ``analysis.json`` layout: :func:`analyze_family`.
+* everything at once, in the ``analysis.json`` layout: :func:`analyze_family`;
+* multi-input multi-output families with a shared denominator (:class:`MIMOFamily`,
+  :class:`MIMOController`): per-channel envelopes, the singular-value envelope
+  (:func:`singular_value_envelope`) and closed-loop robust stability
+  (:func:`mimo_closed_loop_stability`); :func:`analyze_family` takes them too.
 
 Continuous (``"s"``) families are analysed in ``s / w0`` (frequency scaling, so that high
 orders do not overflow) and every result is mapped back; beyond a stated numerical limit an
@@ -40,6 +44,23 @@ from intervalsysid.interval.family import (
     load_family,
     to_control,
 )
+from intervalsysid.interval.mimo import AffineMatrixPolynomial, MIMOController, MIMOFamily
+from intervalsysid.interval.mimo_analysis import (
+    MIMOFamilyAnalysis,
+    SingularValueEnvelope,
+    analyze_mimo_family,
+    channel_envelopes,
+    singular_value_envelope,
+)
+from intervalsysid.interval.mimo_examples import mimo_example, mimo_example_controller
+from intervalsysid.interval.mimo_plot import plot_channel_envelopes, plot_singular_value_envelope
+from intervalsysid.interval.mimo_stability import (
+    MIMOStability,
+    closed_loop_characteristic,
+    closed_loop_matrix,
+    closed_loop_roots,
+    mimo_closed_loop_stability,
+)
 from intervalsysid.interval.roots import (
     RootCluster,
     RootClusters,
@@ -67,20 +88,31 @@ from intervalsysid.interval.valueset import ValueSet, crossing_scale, value_set
 
 __all__ = [
     "AffineFamily",
+    "AffineMatrixPolynomial",
     "AffinePolynomial",
     "Controller",
     "DestabilizingMember",
     "Envelope",
     "FamilyAnalysis",
+    "MIMOController",
+    "MIMOFamily",
+    "MIMOFamilyAnalysis",
+    "MIMOStability",
     "MarginResult",
     "PolynomialStability",
     "RootCluster",
     "RootClusters",
+    "SingularValueEnvelope",
     "StabilityResult",
     "ValueSet",
     "ZeroExclusionCertificate",
     "analyze_family",
+    "analyze_mimo_family",
+    "channel_envelopes",
+    "closed_loop_characteristic",
+    "closed_loop_matrix",
     "closed_loop_polynomial",
+    "closed_loop_roots",
     "crossing_scale",
     "default_frequency_grid",
     "edge_enumeration_envelope",
@@ -93,12 +125,18 @@ __all__ = [
     "kharitonov_test",
     "load_controller",
     "load_family",
+    "mimo_closed_loop_stability",
+    "mimo_example",
+    "mimo_example_controller",
     "minimast_standin",
+    "plot_channel_envelopes",
     "plot_envelope",
     "plot_root_clusters",
+    "plot_singular_value_envelope",
     "robust_stability",
     "root_clusters",
     "segment_crosses_boundary",
+    "singular_value_envelope",
     "stability_margin",
     "to_control",
     "value_set",

@@ -15,11 +15,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from intervalsysid.errors import InputError
 from intervalsysid.interval.envelope import (
     Envelope,
     default_frequency_grid,
@@ -27,6 +28,8 @@ from intervalsysid.interval.envelope import (
     plot_envelope,
 )
 from intervalsysid.interval.family import AffineFamily, Controller
+from intervalsysid.interval.mimo import MIMOController, MIMOFamily
+from intervalsysid.interval.mimo_analysis import MIMOFamilyAnalysis, analyze_mimo_family
 from intervalsysid.interval.roots import RootClusters, family_root_clusters, plot_root_clusters
 from intervalsysid.interval.stability import StabilityResult, family_stability
 
@@ -85,17 +88,36 @@ class FamilyAnalysis:
         return plot_root_clusters(self.root_clusters, **kwargs)
 
 
+@overload
 def analyze_family(
     family: AffineFamily,
     controller: Controller | None = None,
     frequency_hz: ArrayLike | None = None,
-) -> FamilyAnalysis:
+) -> FamilyAnalysis: ...
+
+
+@overload
+def analyze_family(
+    family: MIMOFamily,
+    controller: MIMOController | Controller | None = None,
+    frequency_hz: ArrayLike | None = None,
+) -> MIMOFamilyAnalysis: ...
+
+
+def analyze_family(
+    family: AffineFamily | MIMOFamily,
+    controller: Controller | MIMOController | None = None,
+    frequency_hz: ArrayLike | None = None,
+) -> FamilyAnalysis | MIMOFamilyAnalysis:
     """Analyse an interval family: exact envelopes, root clusters, robust stability and margin.
 
     Parameters
     ----------
-    family : AffineFamily
-    controller : Controller, optional
+    family : AffineFamily or MIMOFamily
+        A MIMO family is analysed by
+        :func:`~intervalsysid.interval.mimo_analysis.analyze_mimo_family` (per-channel
+        envelopes, the singular-value envelope, the shared denominator, the closed loop).
+    controller : Controller or MIMOController, optional
         Same domain (and ``dt``) as the family; then ``stability`` is that of the closed-loop
         characteristic family ``D D_c + N N_c`` (negative feedback) and its margin scales
         both boxes together.  The envelope and the root clusters stay those of the plant.
@@ -104,7 +126,7 @@ def analyze_family(
 
     Returns
     -------
-    FamilyAnalysis
+    FamilyAnalysis or MIMOFamilyAnalysis
 
     Raises
     ------
@@ -120,6 +142,13 @@ def analyze_family(
     >>> res.stability.robustly_stable, res.envelope.frequency_hz.size
     (True, 2)
     """
+    if isinstance(family, MIMOFamily):
+        return analyze_mimo_family(family, controller, frequency_hz)
+    if isinstance(controller, MIMOController):
+        raise InputError(
+            "a MIMO controller needs a MIMO family: give a SISO controller "
+            '{"domain", "dt", "numerator": [...], "denominator": [...]}'
+        )
     if controller is not None:
         family.check_controller(controller)
     grid = (

@@ -16,10 +16,10 @@ Everything a user can get wrong in a hand-written family raises
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +28,9 @@ from intervalsysid.errors import InputError
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled
 from intervalsysid.jsonutil import read_json_file
+
+if TYPE_CHECKING:
+    from intervalsysid.interval.mimo import MIMOController, MIMOFamily
 
 __all__ = [
     "MAX_BASIS",
@@ -62,6 +65,11 @@ degree-100 family with 100 coordinates takes about a minute (its root clusters d
 
 MAX_BASIS = 5000
 """Most basis polynomials (coordinates) a polynomial of a family file may have."""
+
+# Readers of MIMO family and controller files, registered by :mod:`.mimo` when it is
+# imported (the package imports it): the MIMO module builds on this one, so this one may not
+# import it, not even inside a function (no import cycles).
+_MIMO_READERS: dict[str, Callable[[Any], Any]] = {}
 
 
 def _readonly(array: NDArray[Any]) -> NDArray[Any]:
@@ -706,8 +714,12 @@ class Controller:
         }
 
 
-def load_family(path: str | Path) -> AffineFamily:
+def load_family(path: str | Path) -> AffineFamily | MIMOFamily:
     """Read and validate a family JSON file.
+
+    A file naming ``inputs`` and ``outputs`` is a MIMO family
+    (:class:`~intervalsysid.interval.mimo.MIMOFamily`); any other is a SISO
+    :class:`AffineFamily`, in the format above.
 
     Examples
     --------
@@ -716,11 +728,17 @@ def load_family(path: str | Path) -> AffineFamily:
     ...
     intervalsysid.errors.InputError: family file '/nonexistent/family.json' does not exist: ...
     """
-    return AffineFamily.from_dict(read_json_file(path, "family file"))
+    data = read_json_file(path, "family file")
+    if isinstance(data, Mapping) and ("inputs" in data or "outputs" in data):
+        return _MIMO_READERS["family"](data)  # type: ignore[no-any-return]
+    return AffineFamily.from_dict(data)
 
 
-def load_controller(path: str | Path) -> Controller:
+def load_controller(path: str | Path) -> Controller | MIMOController:
     """Read and validate a controller JSON file ``{"domain", "dt", "numerator", "denominator"}``.
+
+    A matrix numerator ``[outputs][inputs][coefficients]`` (or channel names) makes a MIMO
+    controller (:class:`~intervalsysid.interval.mimo.MIMOController`).
 
     Examples
     --------
@@ -730,7 +748,15 @@ def load_controller(path: str | Path) -> Controller:
     >>> load_controller(f).numerator.tolist()
     [2.0]
     """
-    return Controller.from_dict(read_json_file(path, "controller file"))
+    data = read_json_file(path, "controller file")
+    num = data.get("numerator") if isinstance(data, Mapping) else None
+    if isinstance(data, Mapping) and (
+        "inputs" in data
+        or "outputs" in data
+        or (isinstance(num, list) and len(num) > 0 and isinstance(num[0], list))
+    ):
+        return _MIMO_READERS["controller"](data)  # type: ignore[no-any-return]
+    return Controller.from_dict(data)
 
 
 def _pad_left(c: NDArray[np.float64], length: int) -> NDArray[np.float64]:

@@ -1,0 +1,380 @@
+"""Analysis of a MIMO interval family: per-channel envelopes, the singular-value envelope,
+the shared denominator's root clusters and stability, and the closed loop with a controller.
+
+* **Per-channel envelopes** (exact): entry ``(i, j)`` is a SISO affine family sharing the
+  denominator box (:meth:`~intervalsysid.interval.mimo.MIMOFamily.entry`), so its envelope is
+  :func:`~intervalsysid.interval.envelope.frequency_envelope` of that entry.
+* **The singular-value envelope** (:func:`singular_value_envelope`): because the boxes are
+  independent, ``max_{a,b} sigma_max(N(a)) / |d(b)| = max_a sigma_max(N(a)) / min_b |d(b)|``;
+  ``min_b |d(b)|`` is the exact distance of the denominator's value set (a zonotope) from 0
+  and ``max_a sigma_max(N(a))`` is bounded by
+  :func:`~intervalsysid.interval.sigma.affine_sigma_max` (exact by vertex enumeration when
+  ``2**kN <= 4096``, else a guaranteed upper bound with an attained lower bound).
+* **Denominator**: root clusters and robust stability of the shared denominator, by the
+  SISO functions (:func:`~intervalsysid.interval.roots.family_root_clusters`,
+  :func:`~intervalsysid.interval.stability.family_stability`).
+* **Closed loop** with a :class:`~intervalsysid.interval.mimo.MIMOController`:
+  :func:`~intervalsysid.interval.mimo_stability.mimo_closed_loop_stability`.
+
+:func:`analyze_mimo_family` does all of it; ``analyze_family`` calls it for a MIMO family.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from intervalsysid.interval._scaling import check_terms
+from intervalsysid.interval.envelope import (
+    Envelope,
+    _check_grid,
+    default_frequency_grid,
+    frequency_envelope,
+)
+from intervalsysid.interval.family import Controller
+from intervalsysid.interval.mimo import MIMOController, MIMOFamily, frequency_scaled_mimo
+from intervalsysid.interval.mimo_stability import (
+    MIMOStability,
+    as_mimo_controller,
+    mimo_closed_loop_stability,
+)
+from intervalsysid.interval.roots import RootClusters, family_root_clusters, plot_root_clusters
+from intervalsysid.interval.sigma import MAX_EXACT_VERTICES, affine_sigma_max, sigma_max
+from intervalsysid.interval.stability import StabilityResult, family_stability
+from intervalsysid.interval.valueset import value_set
+from intervalsysid.jsonutil import float_list, float_or_none
+
+__all__ = [
+    "MIMOFamilyAnalysis",
+    "SingularValueEnvelope",
+    "analyze_mimo_family",
+    "channel_envelopes",
+    "singular_value_envelope",
+]
+
+_CHUNK = 4096
+"""Frequencies per value-set / singular-value evaluation."""
+
+
+@dataclass(frozen=True, eq=False)
+class SingularValueEnvelope:
+    """The largest singular value of ``G`` over the family, per frequency (arrays of ``F``).
+
+    Attributes
+    ----------
+    frequency_hz : ndarray
+    upper : ndarray
+        Guaranteed upper bound of ``max_{a,b} sigma_max(G)`` (``inf`` where unbounded).
+    attained : ndarray
+        ``sigma_max(G)`` of the member ``member(i)``: a lower bound that is attained.
+    exact : ndarray of bool
+        ``upper`` is the maximum (vertex enumeration, or the bounds met).
+    unbounded : ndarray of bool
+        0 in the denominator's value set: a member has a pole on the boundary there.
+    center : ndarray
+        ``sigma_max`` of the box-centre member.
+    numerator_upper, numerator_attained, denominator_min : ndarray
+        ``max_a sigma_max(N)`` (bound and attained) and ``min_b |d|`` (in the family's units).
+    numerator_coords, denominator_coords : ndarray
+        ``(F, kN)`` and ``(F, kD)``: the attaining members.
+    bound_frobenius : float or None
+        ``sqrt(sum_ij |Delta G_ij|^2)`` of the family's nonparametric bound: ``upper`` plus it
+        bounds ``sigma_max(G + Delta)`` for every ``|Delta_ij| <= |Delta G_ij|``.
+    """
+
+    frequency_hz: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    attained: NDArray[np.float64]
+    exact: NDArray[np.bool_]
+    unbounded: NDArray[np.bool_]
+    center: NDArray[np.float64]
+    numerator_upper: NDArray[np.float64]
+    numerator_attained: NDArray[np.float64]
+    denominator_min: NDArray[np.float64]
+    numerator_coords: NDArray[np.float64]
+    denominator_coords: NDArray[np.float64]
+    bound_frobenius: float | None = None
+
+    def member(self, index: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Coordinates ``(a, b)`` of the member attaining ``attained[index]``."""
+        return self.numerator_coords[index], self.denominator_coords[index]
+
+    @property
+    def unbounded_frequency_hz(self) -> NDArray[np.float64]:
+        """Frequencies where the envelope is unbounded."""
+        return self.frequency_hz[self.unbounded]
+
+    @property
+    def relative_gap(self) -> float:
+        """Largest ``upper / attained - 1`` over the bounded frequencies (0 when exact)."""
+        ok = ~self.unbounded & (self.attained > 0) & np.isfinite(self.attained)
+        if not np.any(ok):
+            return 0.0
+        return float(np.max(self.upper[ok] / self.attained[ok] - 1.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``upper`` / ``attained`` null where unbounded."""
+        return {
+            "frequency_hz": float_list(self.frequency_hz),
+            "upper": float_list(self.upper),
+            "attained": float_list(self.attained),
+            "exact": [bool(e) for e in self.exact],
+            "center": float_list(self.center),
+            "unbounded_frequency_hz": float_list(self.unbounded_frequency_hz),
+            "relative_gap": float_or_none(self.relative_gap),
+            "bound_frobenius": None
+            if self.bound_frobenius is None
+            else float_or_none(self.bound_frobenius),
+        }
+
+
+def singular_value_envelope(
+    family: MIMOFamily,
+    frequency_hz: ArrayLike,
+    *,
+    max_vertices: int = MAX_EXACT_VERTICES,
+    seed: int = 0,
+) -> SingularValueEnvelope:
+    """Bounds of ``max sigma_max(G)`` over the family at each frequency, and attaining members.
+
+    ``max_{a,b} sigma_max(N(a)) / |d(b)| = max_a sigma_max(N(a)) / min_b |d(b)|`` (independent
+    boxes).  The denominator part is exact (zonotope distance).  The numerator part is exact
+    by enumerating the ``2**kN`` vertices when that is at most ``max_vertices``
+    (``sigma_max`` is convex in ``a``); otherwise ``upper`` is a guaranteed bound (the least of
+    the triangle-inequality, Frobenius and partial-enumeration bounds) and ``attained`` the
+    value at a vertex found by sign-ascent iterations: the true maximum lies between them
+    (``docs/interval.md`` gives the gap measured on an example: a few per cent).
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> sv = singular_value_envelope(mimo_example(), [0.0, 1.0, 5.0])
+    >>> bool(np.all(sv.exact)), bool(np.all(sv.upper >= sv.center))
+    (True, True)
+    >>> a, b = sv.member(0)
+    >>> g = mimo_example().frequency_response(a, b, [0.0])[0]
+    >>> bool(np.isclose(np.linalg.norm(g, 2), sv.attained[0], rtol=1e-12))
+    True
+    """
+    entry = family.entry(0, 0)
+    f = _check_grid(frequency_hz, entry)
+    fam, w0 = frequency_scaled_mimo(family)
+    x = family.points(f) / w0
+    q, r = family.shape
+    num = fam.numerator
+    polys = [num.entry(i, j) for i in range(q) for j in range(r)] + [fam.denominator]
+    check_terms(
+        polys,
+        float(np.max(np.abs(x))),
+        "singular-value envelope",
+        fam.domain,
+        w0,
+        f" ({float(np.max(f)):.3g} Hz, the top of the frequency grid)",
+    )
+    kn, kd = family.n_params
+    n_upper = np.empty(f.size)
+    n_att = np.empty(f.size)
+    exact = np.empty(f.size, dtype=bool)
+    coords_a = np.empty((f.size, kn))
+    d_min = np.empty(f.size)
+    d_in = np.empty(f.size, dtype=bool)
+    coords_b = np.empty((f.size, kd))
+    center = np.empty(f.size)
+    for s in range(0, f.size, _CHUNK):
+        xs = x[s : s + _CHUNK]
+        c, g = num.values(xs)
+        b = affine_sigma_max(c, g, max_vertices=max_vertices, seed=seed)
+        n_upper[s : s + _CHUNK] = b.upper
+        n_att[s : s + _CHUNK] = b.attained
+        exact[s : s + _CHUNK] = b.exact
+        coords_a[s : s + _CHUNK] = num.center + b.vertex * num.half_width
+        vd = value_set(fam.denominator, xs)
+        d_min[s : s + _CHUNK] = vd.distance
+        d_in[s : s + _CHUNK] = vd.contains_origin
+        coords_b[s : s + _CHUNK] = vd.argmin_coords
+        with np.errstate(divide="ignore", invalid="ignore"):
+            center[s : s + _CHUNK] = sigma_max(c) / np.abs(vd.center)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        upper = np.where(d_in, np.inf, n_upper / d_min)
+        attained = np.where(d_in & (n_att > 0), np.inf, n_att / d_min)
+        unit = float(np.power(np.float64(w0), family.denominator.degree))
+    bound = family.bound_matrix
+    return SingularValueEnvelope(
+        frequency_hz=f,
+        upper=upper,
+        attained=attained,
+        exact=exact,
+        unbounded=d_in,
+        center=center,
+        numerator_upper=n_upper * unit,
+        numerator_attained=n_att * unit,
+        denominator_min=d_min * unit,
+        numerator_coords=coords_a,
+        denominator_coords=coords_b,
+        bound_frobenius=None if bound is None else float(np.sqrt(np.sum(bound**2))),
+    )
+
+
+def channel_envelopes(
+    family: MIMOFamily, frequency_hz: ArrayLike
+) -> tuple[tuple[Envelope, ...], ...]:
+    """Exact envelopes of every channel: ``[outputs][inputs]`` of :class:`Envelope`.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> env = channel_envelopes(mimo_example(), [0.0, 1.0])
+    >>> len(env), len(env[0]), env[1][0].magnitude_upper.shape
+    (3, 2, (2,))
+    """
+    q, r = family.shape
+    return tuple(
+        tuple(frequency_envelope(family.entry(i, j), frequency_hz) for j in range(r))
+        for i in range(q)
+    )
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class MIMOFamilyAnalysis:
+    """Everything :func:`analyze_mimo_family` computes for one MIMO family.
+
+    Attributes
+    ----------
+    family : MIMOFamily
+    controller : MIMOController or None
+    envelopes : tuple of tuple of Envelope
+        ``[outputs][inputs]``, exact.
+    singular_values : SingularValueEnvelope
+    root_clusters : RootClusters
+        Of the shared denominator (the poles of every entry).
+    stability : StabilityResult
+        Robust stability of the shared denominator (open loop).
+    closed_loop : MIMOStability or None
+        With a controller: the closed-loop verdict.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> res = analyze_mimo_family(mimo_example(), frequency_hz=[0.1, 1.0])
+    >>> sorted(res.to_dict())  # doctest: +NORMALIZE_WHITESPACE
+    ['channels', 'closed_loop', 'frequency_hz', 'inputs', 'outputs', 'root_clusters',
+     'singular_values', 'stability']
+    """
+
+    family: MIMOFamily
+    controller: MIMOController | None
+    envelopes: tuple[tuple[Envelope, ...], ...]
+    singular_values: SingularValueEnvelope
+    root_clusters: RootClusters
+    stability: StabilityResult
+    closed_loop: MIMOStability | None
+
+    figure_names = ("envelope", "singular_values", "root_clusters")
+    """The figures :meth:`figures` draws (file stems)."""
+
+    def summary(self) -> str:
+        """The verdicts, the singular-value envelope's reach and the clusters, in a few lines."""
+        st = self.stability
+        q, r = self.family.shape
+        den = "robustly stable" if st.robustly_stable else "NOT robustly stable"
+        sv = self.singular_values
+        top = float(np.max(np.where(sv.unbounded, np.nan, sv.upper), initial=0.0))
+        lines = [
+            f"{q} x {r} family: shared denominator {den} ({st.method}), margin {st.margin:.4g}",
+            f"largest singular value at most {top:.4g} on {sv.frequency_hz.size} frequencies "
+            f"(unbounded at {int(sv.unbounded.sum())}; upper/attained gap "
+            f"{100 * sv.relative_gap:.2g} %); {len(self.root_clusters.to_list())} root clusters",
+        ]
+        if self.closed_loop is not None:
+            lines.append(self.closed_loop.summary())
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<MIMOFamilyAnalysis: {self.summary().splitlines()[0]}>"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (the MIMO ``analysis.json`` layout, ``docs/interval.md``)."""
+        channels = []
+        for i, out in enumerate(self.family.outputs):
+            for j, inp in enumerate(self.family.inputs):
+                env = self.envelopes[i][j].to_dict()
+                env.pop("frequency_hz")
+                channels.append({"output": out, "input": inp, **env})
+        return {
+            "inputs": list(self.family.inputs),
+            "outputs": list(self.family.outputs),
+            "frequency_hz": float_list(self.singular_values.frequency_hz),
+            "channels": channels,
+            "singular_values": self.singular_values.to_dict(),
+            "root_clusters": self.root_clusters.to_list(),
+            "stability": self.stability.to_dict(),
+            "closed_loop": None if self.closed_loop is None else self.closed_loop.to_dict(),
+        }
+
+    def plot_envelope(self, **kwargs: Any) -> Any:
+        """Grid of the channels' envelopes (:func:`~.mimo_plot.plot_channel_envelopes`)."""
+        from intervalsysid.interval.mimo_plot import plot_channel_envelopes
+
+        kwargs.setdefault("bound", self.family.bound_matrix)
+        return plot_channel_envelopes(
+            self.envelopes, self.family.outputs, self.family.inputs, **kwargs
+        )
+
+    def plot_singular_values(self, **kwargs: Any) -> Any:
+        """The singular-value envelope (:func:`~.mimo_plot.plot_singular_value_envelope`)."""
+        from intervalsysid.interval.mimo_plot import plot_singular_value_envelope
+
+        return plot_singular_value_envelope(self.singular_values, **kwargs)
+
+    def plot_root_clusters(self, **kwargs: Any) -> Any:
+        """Root clusters of the shared denominator."""
+        return plot_root_clusters(self.root_clusters, **kwargs)
+
+    def figures(self, title: str | None = None) -> dict[str, Any]:
+        """``{stem: Figure}`` for :attr:`figure_names` (what ``analyze`` writes)."""
+        return {
+            "envelope": self.plot_envelope(title=title),
+            "singular_values": self.plot_singular_values(title=title),
+            "root_clusters": self.plot_root_clusters(),
+        }
+
+
+def analyze_mimo_family(
+    family: MIMOFamily,
+    controller: MIMOController | Controller | None = None,
+    frequency_hz: ArrayLike | None = None,
+) -> MIMOFamilyAnalysis:
+    """Analyse a MIMO interval family (and its closed loop with a controller).
+
+    Parameters
+    ----------
+    family : MIMOFamily
+    controller : MIMOController, optional
+        ``r x q``, same domain and ``dt`` (a SISO Controller for a ``1 x 1`` family).
+    frequency_hz : array_like, optional
+        Default: :func:`~intervalsysid.interval.envelope.default_frequency_grid` of the
+        shared denominator.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example, mimo_example_controller
+    >>> res = analyze_mimo_family(mimo_example(), mimo_example_controller(), [0.1, 1.0])
+    >>> res.closed_loop.verdict, res.stability.robustly_stable
+    ('robustly stable (proved)', True)
+    """
+    ctrl = None if controller is None else as_mimo_controller(family, controller)
+    entry = family.entry(0, 0)
+    grid = (
+        default_frequency_grid(entry)
+        if frequency_hz is None
+        else np.asarray(frequency_hz, dtype=float)
+    )
+    envelopes = channel_envelopes(family, grid)
+    sv = singular_value_envelope(family, grid)
+    clusters = family_root_clusters(entry)  # the shared denominator's (entry's numerator unused)
+    stability = family_stability(entry)
+    closed = None if ctrl is None else mimo_closed_loop_stability(family, ctrl)
+    return MIMOFamilyAnalysis(family, ctrl, envelopes, sv, clusters, stability, closed)

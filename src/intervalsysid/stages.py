@@ -1,0 +1,136 @@
+"""The stage helpers every composition shares: timing, progress, the identification stage.
+
+:func:`identify` is the first stage of the method (OKID/ERA and the simulation fit) for one
+channel or several; :class:`StageTimer` and :func:`reporting` time the stages and report
+their progress.  :mod:`.pipeline` (one channel) and :mod:`.multichannel` (several) compose
+them with the later stages.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .data import IOData
+from .identify.nominal import NominalModel, fit_percent, identify_nominal
+from .resources import IDENTIFY_BYTES_PER_SAMPLE, check_run_memory
+from .results import IdentifyResult
+from .settings import IdentifySettings
+
+__all__ = ["Progress", "StageTimer", "identify", "nominal_warnings", "reporting"]
+
+
+Progress = Callable[[str, int, int], None]
+"""``progress(stage, done, total)``: how far a long stage is (the bootstrap, the analysis)."""
+
+
+@dataclass
+class StageTimer:
+    """Wall-clock time per stage, in the order the stages ran (for ``--timings``)."""
+
+    stages: list[tuple[str, float]] = field(default_factory=list)
+    on_stage: Callable[[str], None] | None = None
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        if self.on_stage is not None:
+            self.on_stage(name)
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.stages.append((name, time.perf_counter() - t0))
+
+    @property
+    def total(self) -> float:
+        return sum(t for _, t in self.stages)
+
+
+def identify(
+    data: IOData, settings: IdentifySettings, timer: StageTimer | None = None
+) -> IdentifyResult:
+    """Identify the nominal model of ``data`` and measure its simulation fit.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> res = identify(minimast.generate(seed=0).data, IdentifySettings(order=6, num_degree=5))
+    >>> res.nominal.order, bool(res.fit_percent[0] > 90)
+    (6, True)
+    """
+    timer = timer or StageTimer()
+    check_run_memory(data.samples, IDENTIFY_BYTES_PER_SAMPLE)
+    with timer.stage("nominal model (OKID/ERA)"):
+        nominal = identify_nominal(
+            data,
+            settings.order,
+            num_degree=settings.num_degree,
+            observer_order=settings.observer_order,
+            hankel_rows=settings.hankel_rows,
+            hankel_cols=settings.hankel_cols,
+        )
+    with timer.stage("simulation fit"):
+        fit = fit_percent(nominal, data)
+    return IdentifyResult(
+        data=data,
+        settings=settings,
+        nominal=nominal,
+        fit_percent=fit,
+        warnings=nominal_warnings(nominal),
+    )
+
+
+def nominal_warnings(nominal: NominalModel) -> list[str]:
+    """What a user must know about the nominal model before trusting the next stages.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> nominal_warnings(example_run().nominal)
+    []
+    """
+    out: list[str] = []
+    radius = np.abs(nominal.poles)
+    if np.any(radius >= 1.0):
+        worst = float(radius.max())
+        out.append(
+            f"the nominal model is unstable (largest pole modulus {worst:.6g} >= 1): the data "
+            "may be too short or too noisy for this order; try a lower --order or more data"
+        )
+    fit = nominal.okid
+    if fit is not None and fit.rank < fit.unknowns:
+        out.append(
+            f"the OKID least squares is rank deficient (rank {fit.rank} of {fit.unknowns} "
+            "unknowns): the record determines fewer observer parameters than asked (noise-free "
+            "data, or --observer-order too high); the minimum-norm solution was used"
+        )
+    hsv = nominal.hankel_singular_values
+    m = nominal.order
+    if hsv.size > m and hsv[m - 1] < 1e-10 * hsv[0]:
+        out.append(
+            f"Hankel singular value {m} is {hsv[m - 1] / hsv[0]:.1e} of the first: the last "
+            "states are barely determined by the data; consider a lower --order"
+        )
+    return out
+
+
+def reporting(
+    timer: StageTimer, progress: Progress | None
+) -> Callable[..., contextlib.AbstractContextManager[None]]:
+    """A stage context that times (when labelled) and reports the start and the end."""
+
+    @contextmanager
+    def stage(key: str, label: str | None = None) -> Iterator[None]:
+        if progress is not None:
+            progress(key, 0, 1)
+        with timer.stage(label) if label else contextlib.nullcontext():
+            yield
+        if progress is not None:
+            progress(key, 1, 1)
+
+    return stage

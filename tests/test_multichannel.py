@@ -1,0 +1,135 @@
+"""The method end to end for several inputs and outputs (multichannel.py, run on q x r data)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from intervalsysid.data import IOData, write_csv
+from intervalsysid.examples import modal
+from intervalsysid.families.matrix import matrix_parameter_membership as membership
+from intervalsysid.multichannel import MultichannelResult, quantify_multichannel
+from intervalsysid.pipeline import quantify
+from intervalsysid.settings import IdentifySettings, UncertaintySettings
+
+
+@pytest.fixture(scope="module")
+def record() -> IOData:
+    return modal.generate(seed=1, samples=2048).data
+
+
+@pytest.fixture(scope="module")
+def result(record: IOData) -> MultichannelResult:
+    return quantify_multichannel(
+        record,
+        IdentifySettings(10),
+        UncertaintySettings(bootstrap=20, calibration="loo", jobs=1),
+        analyze=False,
+    )
+
+
+def test_quantify_hands_several_channels_to_the_matrix_path(record: IOData) -> None:
+    res = quantify(record, IdentifySettings(10), UncertaintySettings(bootstrap=0), analyze=False)
+    assert isinstance(res, MultichannelResult)
+    assert res.spectrum.shape == (6, 2)
+    assert "1 of" not in repr(res) and len(repr(res)) < 200
+
+
+def test_every_realised_model_fits_every_channel_at_its_point(result: MultichannelResult) -> None:
+    pts = result.realizations
+    assert pts.n_points > 5
+    assert np.all(pts.fit_error < 1e-8)
+    nom = result.nominal
+    m = nom.order
+    q, r = result.spectrum.shape
+    for k, i in enumerate(pts.indices):
+        p = nom.parameters() + pts.delta_p[k]
+        z = result.spectrum.z[i]
+        den = np.concatenate([[1.0], p[:m]])
+        num = p[m:].reshape(q, r, -1)
+        G = np.array([[np.polyval(num[a, b], z) for b in range(r)] for a in range(q)])
+        G = G / np.polyval(den, z)
+        target = result.spectrum.g_hat[i]
+        assert np.abs(G - target).max() <= 1e-8 * np.abs(target).max()
+
+
+def test_families_hold_the_realised_models_and_the_nominal(result: MultichannelResult) -> None:
+    nom = result.nominal
+    p0 = nom.parameters()
+    for name in ("discrete_structure1", "discrete_structure2"):
+        fam = result.families[name]
+        for dp in result.realizations.delta_p:
+            assert membership(fam, p0 + dp) == (True, True), name
+    cal = result.families["discrete_calibrated"]
+    assert membership(cal, p0) == (True, True)
+    assert result.calibration["discrete_calibrated"]["loo_coverage"] >= 0.9
+    # Per-channel axes: every numerator basis element lives in one channel.
+    basis = cal.numerator.basis.reshape(cal.numerator.n_params, 12, -1)
+    assert np.all(np.count_nonzero(np.abs(basis).sum(axis=2), axis=1) == 1)
+
+
+def test_bound_is_one_value_per_channel(result: MultichannelResult) -> None:
+    assert result.bound.shape == (6, 2)
+    assert np.all(result.bound > 0)
+    for fam in result.families.values():
+        assert np.array_equal(fam.bound_matrix, result.bound)
+
+
+def test_noise_free_recovery_of_poles_and_numerators() -> None:
+    rec = modal.generate(seed=0, samples=2048, process_noise_std=0, measurement_noise_std=0)
+    res = quantify_multichannel(
+        rec.data, IdentifySettings(10), UncertaintySettings(bootstrap=0), analyze=False
+    )
+    actual = modal.actual_system()
+    assert np.allclose(np.sort_complex(res.nominal.poles), np.sort_complex(actual.poles), atol=1e-7)
+    assert np.allclose(res.nominal.den, actual.den, atol=1e-7)
+    assert np.allclose(res.nominal.num, actual.num, atol=1e-6 * np.abs(actual.num).max())
+
+
+def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> None:
+    from click.testing import CliRunner
+
+    from intervalsysid.cli import cli
+
+    data = tmp_path / "modal.csv"
+    write_csv(data, record)
+    args = [
+        "run",
+        str(data),
+        "--input",
+        "f1,f2",
+        "--output",
+        "a1,a2,a3,a4,a5,a6",
+        "--order",
+        "10",
+        "--bootstrap",
+        "20",
+        "--calibration",
+        "loo",
+        "--jobs",
+        "1",
+        "--quiet",
+    ]
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"out{k}"
+        res = CliRunner().invoke(cli, [*args, "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        outs.append(out)
+    names = sorted(p.name for p in outs[0].iterdir())
+    assert {"result.json", "settings.toml", "model.mat", "families"} <= set(names)
+    rec = json.loads((outs[0] / "result.json").read_text())
+    assert rec["channels"]["outputs"] == ["a1", "a2", "a3", "a4", "a5", "a6"]
+    assert len(rec["bound"]["value"]) == 6
+    assert "discrete_calibrated" in rec["families"]
+    # Deterministic: the same run gives the same record (apart from its provenance).
+    again = json.loads((outs[1] / "result.json").read_text())
+    rec.pop("provenance"), again.pop("provenance")
+    assert rec == again
+    from intervalsysid.interval import load_family
+
+    fam = load_family(outs[0] / "families" / "discrete_structure2.json")
+    assert fam.shape == (6, 2)
