@@ -235,7 +235,7 @@ FAMILY_ERRORS = [
     (
         "too many outputs",
         _set(["outputs"], [f"y{i}" for i in range(MAX_CHANNELS + 1)]),
-        "above the limit of 16 channels",
+        f"above the limit of {MAX_CHANNELS} channels",
     ),
     ("name too long", _set(["inputs"], ["u" * 201, "v"]), "above the limit of 200"),
     (

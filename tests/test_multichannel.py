@@ -133,3 +133,24 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
 
     fam = load_family(outs[0] / "families" / "discrete_structure2.json")
     assert fam.shape == (6, 2)
+
+
+def test_records_per_shaker(tmp_path: Path, run_cli) -> None:
+    # The classical test-lab setup: one record per shaker, the DFT least squares over them.
+    first, second = modal.generate_per_shaker(seed=2, samples=2048)
+    write_csv(tmp_path / "s1.csv", first.data)
+    write_csv(tmp_path / "s2.csv", second.data)
+    write_csv(tmp_path / "short.csv", modal.generate(seed=3, samples=1024).data)
+    base = ["run", tmp_path / "s1.csv", "--input", "f1,f2", "--output", "a1,a2,a3,a4,a5,a6"]
+    opts = ["--order", "10", "--bootstrap", "0", "--quiet"]
+    res = run_cli(*base, "--record", tmp_path / "s2.csv", *opts, "--out", tmp_path / "o")
+    assert res.code == 0, res.err
+    rec = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert rec["error_spectrum"]["estimator"] == "dft" and rec["error_spectrum"]["records"] == 2
+    assert rec["settings_used"]["records"] == [str((tmp_path / "s2.csv").resolve())]
+    # Records of different lengths: one line, exit 2, nothing written.
+    bad = run_cli(*base, "--record", tmp_path / "short.csv", *opts, "--out", tmp_path / "b")
+    assert bad.code == 2
+    assert bad.err.startswith("error: ") and len(bad.err.strip().splitlines()) == 1
+    assert "common length" in bad.err
+    assert not (tmp_path / "b").exists()

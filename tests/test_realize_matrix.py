@@ -147,3 +147,27 @@ def test_continuous_deltas_entry_by_entry() -> None:
         assert np.allclose(ps0[:4], s0[:4]) and np.allclose(dps[:, :4], ds[:, :4])
         assert np.allclose(ps0[4 + 5 * e : 9 + 5 * e], s0[4:])
         assert np.allclose(dps[:, 4 + 5 * e : 9 + 5 * e], ds[:, 4:])
+
+
+def test_one_by_one_gives_the_single_channel_families() -> None:
+    # The Mini-Mast run through the matrix path: the same structure 1 and 2 families.
+    from intervalsysid.examples.demo import example_run
+
+    res = example_run()
+    nom = res.nominal
+    problem = matrix_realization_problem(res.spectrum.z, nom.num, nom.den, "sk")
+    pts = realize_matrix_points(problem, res.realizations.indices, res.spectrum.g_e[:, None, None])
+    for name, build in (
+        ("discrete_structure1", matrix_structure1_family),
+        ("discrete_structure2", matrix_structure2_family),
+    ):
+        mimo = build(pts["delta_p"], nom.num, nom.den, ["u"], ["y"], "z", nom.dt).entry(0, 0)
+        siso = res.families[name]
+        for part in ("numerator", "denominator"):
+            a, b = getattr(mimo, part), getattr(siso, part)
+            assert np.allclose(a.nominal, b.nominal, rtol=0, atol=0)
+            # Axes may differ in sign; the spanned box is the same.
+            width_a = np.sort(np.abs(a.upper - a.lower) * np.linalg.norm(a.basis, axis=1))
+            width_b = np.sort(np.abs(b.upper - b.lower) * np.linalg.norm(b.basis, axis=1))
+            width_b = width_b[width_b > 0]
+            assert np.allclose(width_a[-width_b.size :], width_b, rtol=1e-6)

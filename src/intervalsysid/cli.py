@@ -294,6 +294,44 @@ def demo_minimast_cmd(**kw: Any) -> None:
     say.timings(timer, kw["timings"])
 
 
+@demo.command("modal")
+@_settings_options(
+    BenchmarkSettings,
+    IdentifySettings,
+    UncertaintySettings,
+    defaults={"order": 10, "samples": 8192, "calibration": "loo"},
+)
+@_jobs_option
+@_out_options
+@_config_option
+@_common
+def demo_modal_cmd(**kw: Any) -> None:
+    """A modal structure with 2 shakers and 6 accelerometers: the method on 2 x 6 data.
+
+    Writes DIR/data.csv, DIR/result.json (with the truth against every family) and the
+    families.  Noise defaults to the benchmark's (docs/mimo.md).
+    """
+    from .examples.demo import modal_demo
+    from .run_folder import RunSettings, write_run
+
+    say, timer, folder = _start(kw)
+    bench = BenchmarkSettings(**_fields_of(BenchmarkSettings, kw))
+    ident = _identify_settings(kw)
+    unc = _uncertainty_settings(kw)
+    with say.bars() as bars:
+        run = modal_demo(bench, ident, unc, timer, progress=bars.step)
+        settings = RunSettings(ident, unc, benchmark=run.settings, auto_ranges=kw["auto_ranges"])
+        with timer.stage("write outputs"):
+            write_run(folder, run.result, settings, run, jobs=kw["jobs"])
+    say.summary(run.result.identified, kw["out"], quantified=run.result)
+    if not say.quiet:
+        for name, v in run.benchmark["membership"].items():
+            say.console.print(
+                f"true system in {_plain(name)}: {'inside' if v['inside'] else 'OUTSIDE'}"
+            )
+    say.timings(timer, kw["timings"])
+
+
 @cli.command("identify")
 @_settings_options(DataSettings, IdentifySettings, required=("order",))
 @_out_options
@@ -332,9 +370,16 @@ def run_cmd(**kw: Any) -> None:
         _identify_settings(kw), unc, data=_data_settings(kw), auto_ranges=kw["auto_ranges"]
     )
     with timer.stage("load data"):
-        data = settings.data.load()  # type: ignore[union-attr]
+        records = settings.data.load_all()  # type: ignore[union-attr]
     with say.bars() as bars:
-        result = quantify(data, settings.identify, unc, timer, progress=bars.step)
+        if len(records) > 1:
+            from .multichannel import quantify_multichannel
+
+            result = quantify_multichannel(
+                records, settings.identify, unc, timer, progress=bars.step
+            )
+        else:
+            result = quantify(records[0], settings.identify, unc, timer, progress=bars.step)
         with timer.stage("write outputs"):
             bars.start("figures", figure_count(result))
             write_run(folder, result, settings, progress=bars.figure, jobs=kw["jobs"])

@@ -168,6 +168,27 @@ class MultichannelResult:
         return f"<MultichannelResult: {self.summary().splitlines()[0]}>"
 
 
+def _concatenated(records: list[IOData]) -> IOData:
+    if len(records) == 1:
+        return records[0]
+    first = records[0]
+    for rec in records[1:]:
+        if rec.dt != first.dt or (rec.inputs, rec.outputs) != (first.inputs, first.outputs):
+            raise InputError(
+                f"record '{rec.source}' has {rec.inputs} x {rec.outputs} channels at dt = "
+                f"{rec.dt:g} s, the first {first.inputs} x {first.outputs} at dt = "
+                f"{first.dt:g} s: give records of the same channels and sampling"
+            )
+    return IOData(
+        u=np.vstack([r.u for r in records]),
+        y=np.vstack([r.y for r in records]),
+        dt=first.dt,
+        input_names=first.input_names,
+        output_names=first.output_names,
+        source=first.source,
+    )
+
+
 def _estimator(unc: UncertaintySettings, records: int, inputs: int) -> str | None:
     # The paper's DFT ratio needs as many records as inputs; otherwise H1 (one record with
     # uncorrelated inputs) unless the user asked for something else.
@@ -191,8 +212,10 @@ def quantify_multichannel(
     ----------
     data : IOData or sequence of IOData
         One record with uncorrelated inputs (H1 spectrum), or several with the same channels
-        (the DFT least squares over the records); the nominal model is identified from the
-        first.
+        (the DFT least squares over the records).  The nominal model is identified from the
+        records one after the other (a record of one shaker at a time excites one input
+        only); the few OKID rows whose lags cross from one record into the next are a
+        small error of that concatenation.  The bootstrap redraws the same concatenated record.
     ident, unc : settings as for :func:`~intervalsysid.pipeline.quantify`
     analyze : bool
         Analyse every family (per-channel envelopes, singular-value bound, root clusters).
@@ -215,7 +238,7 @@ def quantify_multichannel(
     stage = reporting(timer, progress)
     first = records[0]
     with stage("identification"):
-        identified = identify(first, ident, timer)
+        identified = identify(_concatenated(records), ident, timer)
     nominal = identified.nominal
     q, r = first.outputs, first.inputs
     with stage("error spectrum", "model-error spectrum (q x r)"):
@@ -316,7 +339,7 @@ def quantify_multichannel(
             )
         with timer.stage(f"bootstrap ({unc.bootstrap} redraws) and calibrated families"):
             draws = bootstrap_nominal(
-                first,
+                identified.data,
                 nominal,
                 draws=unc.bootstrap,
                 seed=unc.bootstrap_seed,

@@ -124,6 +124,10 @@ def settings_used(settings: RunSettings, result: IdentifyResult | QuantifyResult
             key = f.param
             if f.name == "path":
                 key, value = "data", None if value is None else str(Path(value).resolve())
+            elif f.name == "records":
+                if value:  # a single-record run's settings stay as they were
+                    out["records"] = [str(Path(v).resolve()) for v in value]
+                continue
             elif f.name == "ranges":
                 out["ranges"] = _ranges_text(value)
                 out["auto_ranges"] = settings.auto_ranges
@@ -202,6 +206,8 @@ def write_run(
     if isinstance(folder, OutputFolder):
         return _write(folder, result, settings, benchmark, progress, jobs, executor)
     inputs = [] if settings.data is None or settings.data.path is None else [settings.data.path]
+    if settings.data is not None:
+        inputs += list(settings.data.records)
     with claim_output_dir(folder, force, inputs) as claimed:
         return _write(claimed, result, settings, benchmark, progress, jobs, executor)
 
@@ -229,7 +235,7 @@ def _write(
     from .multichannel import MultichannelResult
 
     if isinstance(result, MultichannelResult):
-        return _write_multichannel(folder, result, settings, extra)
+        return _write_multichannel(folder, result, settings, extra, benchmark)
     if isinstance(result, QuantifyResult):
         record = quantify_record(result, command, extra=extra, arrays=arrays)
     else:
@@ -252,11 +258,14 @@ def _write(
 
 
 def _write_multichannel(
-    folder: OutputFolder, result: Any, settings: RunSettings, extra: dict[str, Any]
+    folder: OutputFolder,
+    result: Any,
+    settings: RunSettings,
+    extra: dict[str, Any],
+    benchmark: DemoRun | None = None,
 ) -> Path:
-    """A multi-channel run: settings, result.json, the families and the model in MATLAB form."""
-    from scipy.io import savemat
-
+    """A multi-channel run: settings, result.json, the families, the figures, report.html and
+    the model in MATLAB form."""
     from .record import multichannel_record
 
     command = settings.command
@@ -265,31 +274,21 @@ def _write_multichannel(
     final = _with_settings_used(record, {k: v for k, v in used.items() if k != "data"})
     with folder.writing(command) as tmp:
         (tmp / "settings.toml").write_text(dump_toml(used, _header(command)), encoding="utf-8")
+        if benchmark is not None:
+            from .data import write_csv
+
+            write_csv(tmp / "data.csv", benchmark.record.data)
         fam_dir = tmp / "families"
         fam_dir.mkdir()
         for name, fam in result.families.items():
             write_json(fam_dir / f"{safe_stem(name)}.json", fam.to_dict())
-        nom = result.nominal
-        savemat(
-            tmp / "model.mat",
-            {
-                "A": nom.A,
-                "B": nom.B,
-                "C": nom.C,
-                "D": nom.D,
-                "num": nom.num,
-                "den": nom.den,
-                "dt": nom.dt,
-            },
-            do_compression=True,
-        )
-        if result.analysis is not None:
-            try:
-                from .report.mimo import write_mimo_figures
-            except ImportError:  # pragma: no cover - the figures module is optional
-                write_mimo_figures = None
-            if write_mimo_figures is not None:
-                write_mimo_figures(tmp, result)
+        from .report.mimo import export_mimo_mat, write_mimo_figures, write_mimo_report
+
+        # The figures, then report.html (which embeds them), then model.mat (the nominal
+        # model, every family and the modal intervals).
+        figures = write_mimo_figures(tmp, result)
+        write_mimo_report(tmp / "report.html", final, figures)
+        export_mimo_mat(tmp / "model.mat", result)
         write_json(tmp / "result.json", final)
     return folder.path
 

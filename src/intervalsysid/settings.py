@@ -88,6 +88,30 @@ class DataSettings:
         default=None,
         metadata=_opt("Time column/variable (default t).", flag="--time", param="time_col"),
     )
+    records: tuple[str, ...] = field(
+        default=(),
+        metadata=_opt(
+            "A further record of the same channels (one experiment per shaker, say); repeat "
+            "for more. The spectrum is then the least squares over all records.",
+            flag="--record",
+            multiple=True,
+            metavar="FILE",
+        ),
+    )
+
+    def load_all(self) -> list[IOData]:
+        """The record and the further ``records`` (same channel specs and ``dt``)."""
+        first = self.load()
+        return [first] + [
+            load_data(
+                path,
+                inputs=list(self.inputs) or None,
+                outputs=list(self.outputs) or None,
+                dt=self.dt,
+                time=self.time,
+            )
+            for path in self.records
+        ]
 
     def load(self) -> IOData:
         """The record (:func:`~intervalsysid.data.load_data`)."""

@@ -122,7 +122,17 @@ def nominal_warnings(nominal: NominalModel) -> list[str]:
 def reporting(
     timer: StageTimer, progress: Progress | None
 ) -> Callable[..., contextlib.AbstractContextManager[None]]:
-    """A stage context that times (when labelled) and reports the start and the end."""
+    """A stage context that times (when labelled) and reports the start and the end.
+
+    Examples
+    --------
+    >>> timer, seen = StageTimer(), []
+    >>> stage = reporting(timer, lambda key, done, total: seen.append((key, done)))
+    >>> with stage("spectrum", "model-error spectrum"):
+    ...     pass
+    >>> seen, [name for name, _ in timer.stages]
+    ([('spectrum', 0), ('spectrum', 1)], ['model-error spectrum'])
+    """
 
     @contextmanager
     def stage(key: str, label: str | None = None) -> Iterator[None]:

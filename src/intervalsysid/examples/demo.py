@@ -20,7 +20,14 @@ if TYPE_CHECKING:
 
 from ..results import QuantifyResult
 
-__all__ = ["DemoRun", "example_mimo_run", "example_run", "minimast_demo", "paper_bound"]
+__all__ = [
+    "DemoRun",
+    "example_mimo_run",
+    "example_run",
+    "minimast_demo",
+    "modal_demo",
+    "paper_bound",
+]
 
 
 def paper_bound() -> float:
@@ -186,3 +193,137 @@ def minimast_demo(
         "true_response_check": true_response_check(result, g_actual),
     }
     return DemoRun(result, rec, bench, settings)
+
+
+def modal_benchmark_record(result: Any, seed: int, noise: tuple[float, float]) -> dict[str, Any]:
+    """The ``benchmark`` section of a modal-benchmark run: the truth against every family.
+
+    Per family: the true parameter vector a member (denominator, numerator), and on the
+    spectrum's grid up to 12 Hz the share of (channel, frequency) pairs where the true response
+    lies in the envelope widened by the channel's bound (when the run was analysed); the
+    identified poles' largest error.
+
+    Examples
+    --------
+    >>> rec = modal_benchmark_record(example_mimo_run(), 0, (0.05, 0.05))
+    >>> sorted(rec["membership"])[:2], rec["name"]
+    (['continuous_structure1', 'continuous_structure2'], 'modal')
+    """
+    import numpy as np
+
+    from ..families.continuous import continuous_parameters
+    from ..families.matrix import matrix_parameter_membership
+    from ..realize.matrix import matrix_parameters
+    from . import modal
+
+    actual = modal.actual_system()
+    nom = result.nominal
+    m, M = nom.order, nom.num_degree
+    p = actual.parameters
+    q, r = result.spectrum.shape
+    # The continuous truth entry by entry (the bilinear map of every [d, n_ij]).
+    ps_parts = []
+    for e in range(q * r):
+        pe = np.concatenate([p[:m], p[m + e * (M + 1) : m + (e + 1) * (M + 1)]])
+        pse = continuous_parameters(pe, m, M, actual.dt)
+        if e == 0:
+            ps_parts.append(pse[:m])
+        ps_parts.append(pse[m:])
+    ps = np.concatenate(ps_parts)
+    membership = {}
+    for name, fam in result.families.items():
+        truth = ps if fam.domain == "s" else p
+        den_in, num_in = matrix_parameter_membership(fam, truth)
+        membership[name] = {"inside": den_in and num_in, "denominator": den_in, "numerator": num_in}
+    poles = np.sort_complex(nom.poles)
+    true_poles = np.sort_complex(actual.poles)
+    out: dict[str, Any] = {
+        "name": "modal",
+        "seed": int(seed),
+        "process_noise_std": float(noise[0]),
+        "measurement_noise_std": float(noise[1]),
+        "true_parameters": [float(v) for v in matrix_parameters(actual.num, actual.den)],
+        "max_pole_error": float(np.max(np.abs(poles - true_poles)))
+        if poles.size == true_poles.size
+        else None,
+        "membership": membership,
+    }
+    if result.analysis is not None:
+        spec = result.spectrum
+        keep = (spec.frequency_hz > 0) & (spec.frequency_hz <= 12.0)
+        f = spec.frequency_hz[keep]
+        g_true = actual.frequency_response(f)
+        coverage = {}
+        for name, fam in result.families.items():
+            if fam.domain != "z":
+                continue
+            from ..interval.mimo_analysis import channel_envelopes
+
+            envs = channel_envelopes(fam, f)
+            inside = []
+            for i in range(q):
+                for j in range(r):
+                    env, b = envs[i][j], result.bound[i, j]
+                    mag = np.abs(g_true[:, i, j])
+                    lo = np.maximum(env.magnitude_lower - b, 0.0)
+                    inside.append((mag >= lo * (1 - 1e-12)) & (mag <= (env.magnitude_upper + b)))
+            coverage[name] = float(np.mean(np.concatenate(inside)))
+        out["true_response_coverage"] = coverage
+    return out
+
+
+def modal_demo(
+    benchmark: BenchmarkSettings | None = None,
+    ident: IdentifySettings | None = None,
+    unc: UncertaintySettings | None = None,
+    timer: StageTimer | None = None,
+    progress: Progress | None = None,
+    executor: Executor | None = None,
+    analyze: bool = True,
+) -> DemoRun:
+    """The modal benchmark (2 shakers, 6 accelerometers) end to end, compared with the truth.
+
+    Defaults: seed 0, the benchmark's 8192 samples and noise levels (docs/mimo.md), order 10
+    (five modes), a bootstrap of 100 redraws sized by leave-one-out.
+
+    Examples
+    --------
+    >>> run = modal_demo(BenchmarkSettings(samples=2048),
+    ...                  unc=UncertaintySettings(bootstrap=0), analyze=False)
+    >>> run.result.spectrum.shape, run.benchmark["name"]
+    ((6, 2), 'modal')
+    """
+    from ..multichannel import quantify_multichannel
+    from ..pipeline import StageTimer
+    from ..resources import check_run_memory
+    from . import modal
+
+    bench = benchmark or BenchmarkSettings(samples=modal.SAMPLES)
+    pn = modal.PROCESS_NOISE_STD if bench.process_noise is None else bench.process_noise
+    mn = modal.MEASUREMENT_NOISE_STD if bench.measurement_noise is None else bench.measurement_noise
+    if not (pn >= 0 and mn >= 0):
+        raise InputError("noise levels must be >= 0: pass --process-noise/--measurement-noise")
+    if bench.seed < 0:
+        raise InputError(f"--seed {bench.seed} must be >= 0")
+    if not (2 <= bench.samples <= modal.MAX_SAMPLES):
+        raise InputError(
+            f"--samples {bench.samples} must be between 2 and {modal.MAX_SAMPLES}: the demo "
+            "generates the record in memory"
+        )
+    settings = BenchmarkSettings(bench.seed, bench.samples, pn, mn)
+    check_run_memory(settings.samples)
+    ident = ident or IdentifySettings(10)
+    unc = unc or UncertaintySettings(calibration="loo")
+    timer = timer or StageTimer()
+    with timer.stage("data (modal benchmark)"):
+        rec = modal.generate(
+            seed=settings.seed,
+            samples=settings.samples,
+            process_noise_std=pn,
+            measurement_noise_std=mn,
+        )
+    result = quantify_multichannel(
+        rec.data, ident, unc, timer, analyze=analyze, progress=progress, executor=executor
+    )
+    record = modal_benchmark_record(result, settings.seed, (pn, mn))
+    return DemoRun(result, rec, record, settings)

@@ -110,26 +110,25 @@ def _surrogate_channels(
 ) -> NDArray[np.float64]:
     """A surrogate of several output channels at once, shape ``(N, q)``.
 
-    The channels share the random phases (or Gaussian factors, or blocks), so that the
-    surrogate keeps their cross-spectra as well as each one's spectrum: the output errors
-    of a structure's sensors are correlated (one unmeasured force drives them all).
+    Every frequency's DFT values are turned by one random phase common to all channels (or
+    multiplied by one common Gaussian factor), and blocks are common too, so that the
+    surrogate keeps the channels' cross-spectra as well as each one's spectrum: the output
+    errors of a structure's sensors are correlated (one unmeasured force drives them all).
     """
     n = e.shape[0]
     if method in ("phase", "gaussian"):
         E = np.fft.rfft(e, axis=0)
         if method == "phase":
-            phases = rng.uniform(0.0, 2.0 * np.pi, E.shape[0])
-            factor = np.exp(1j * phases)[:, None] * np.ones((1, e.shape[1]))
-            # DC and Nyquist stay real, each channel with its own sign.
-            factor[0] = np.where(E[0].real >= 0, 1.0, -1.0)
+            factor = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, E.shape[0]))
+            factor[0] = 1.0  # DC and Nyquist stay real
             if n % 2 == 0:
-                factor[-1] = np.where(E[-1].real >= 0, 1.0, -1.0)
-            return np.fft.irfft(np.abs(E) * factor, n=n, axis=0)
+                factor[-1] = 1.0
+            return np.fft.irfft(E * factor[:, None], n=n, axis=0)
         xi = (rng.standard_normal(E.shape[0]) + 1j * rng.standard_normal(E.shape[0])) / np.sqrt(2)
         xi[0] = xi[0].real * np.sqrt(2)
         if n % 2 == 0:
             xi[-1] = xi[-1].real * np.sqrt(2)
-        return np.fft.irfft(np.abs(E) * xi[:, None], n=n, axis=0)
+        return np.fft.irfft(E * xi[:, None], n=n, axis=0)
     if method == "block":
         L = int(block_length) if block_length else max(1, round(4 * n ** (1.0 / 3.0)))
         L = min(L, n)

@@ -133,6 +133,11 @@ class OKIDResult:
         Number of regression coefficients per output.
     condition : float
         Condition number of the (column-scaled) regression.
+    samples : int
+        Record length ``N`` (0: unknown).
+    growth : float
+        How much the output grows over the record: the RMS of its last tenth over that of
+        its first tenth, largest over the channels (1 for a stationary record).
     """
 
     observer_markov: NDArray[np.float64]
@@ -143,6 +148,8 @@ class OKIDResult:
     rank: int
     unknowns: int
     condition: float = 1.0
+    samples: int = 0
+    growth: float = 1.0
 
     @property
     def D(self) -> NDArray[np.float64]:
@@ -157,15 +164,32 @@ class OKIDResult:
         A = arx_system(self.observer_markov)[0]
         return float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0))
 
+    @property
+    def plausible_radius(self) -> float:
+        """The largest ARX root modulus a mode of the recorded system can have.
+
+        A mode ``lambda`` excited over ``N`` samples grows by ``|lambda|^N``; a record that
+        grows by ``growth`` shows at most that, with two decades of margin: roots beyond
+        ``(100 max(growth, 1))^(1/N)`` would have blown the record up and belong to the ARX
+        model's fit of the noise, not to the system (1.23 and 3.06 on the DaISy flexible
+        structure, against 1.0012 for its 8523 samples).  A genuinely unstable mode (the
+        stress test's 1.0005 over 2000 samples) stays.
+        """
+        if self.samples <= 0:
+            return 1.0
+        return float((100.0 * max(self.growth, 1.0)) ** (1.0 / self.samples))
+
     def markov(self, count: int) -> NDArray[np.float64]:
         """System Markov parameters ``Y_0 .. Y_count``.
 
-        The recursion of :func:`system_markov` when the ARX model is stable, otherwise the
-        impulse response of its stable part (:func:`causal_system_markov`).
+        The recursion of :func:`system_markov` when every ARX root is a plausible mode of
+        the recorded system (:attr:`plausible_radius`; a stable ARX model always), otherwise
+        the impulse response of its part inside that radius (:func:`causal_system_markov`).
         """
-        if self.arx_radius < 1.0:
+        radius = max(self.plausible_radius, 1.0)
+        if self.arx_radius < radius:
             return system_markov(self.observer_markov, count)
-        return causal_system_markov(self.observer_markov, count)
+        return causal_system_markov(self.observer_markov, count, radius)
 
 
 def system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]:
@@ -241,11 +265,13 @@ def arx_system(
     return A, B, C, D
 
 
-def causal_system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]:
+def causal_system_markov(
+    observer_markov: ArrayLike, count: int, radius: float = 1.0
+) -> NDArray[np.float64]:
     """Markov parameters of the stable part of the ARX model (its causal impulse response).
 
     The ARX state space (:func:`arx_system`) is brought to real Schur form with the roots
-    inside the unit circle first, ``A = Q [[T11, T12], [0, T22]] Q^T``, and decoupled by the
+    inside the circle of ``radius`` (the unit circle by default) first, ``A = Q [[T11, T12], [0, T22]] Q^T``, and decoupled by the
     Sylvester equation ``T11 X - X T22 = -T12``; the stable part ``(T11, B1 - X B2, C Q1)``
     gives ``Y_k = C Q1 T11^(k-1) (B1 - X B2)``.  The unstable part is dropped: on the unit
     circle it is an anti-causal sequence, not a response of a stable system.  With a stable ARX
@@ -261,7 +287,8 @@ def causal_system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.f
     """
     A, B, C, D = arx_system(observer_markov)
     q, r = D.shape
-    T, Q, ns = sla.schur(A, output="real", sort="iuc")
+    r2 = float(radius) ** 2
+    T, Q, ns = sla.schur(A, output="real", sort=lambda re, im: re * re + im * im < r2)
     Y = np.zeros((count + 1, q, r))
     Y[0] = D
     if ns == 0:
@@ -386,6 +413,10 @@ def okid(
     obs[:, :, :r] *= sy[None, :, None] / su[None, None, :]
     obs[:, :, r:] *= sy[None, :, None] / sy[None, None, :]
     residual_rms = np.sqrt(resid_ss / rows) * sy
+    tenth = max(N // 10, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = np.sqrt(np.mean(y[-tenth:] ** 2, axis=0) / np.mean(y[:tenth] ** 2, axis=0))
+    growth = float(np.nanmax(np.where(np.isfinite(ratios), ratios, np.inf), initial=1.0))
     return OKIDResult(
         observer_markov=obs,
         observer_order=p,
@@ -395,6 +426,8 @@ def okid(
         rank=rank,
         unknowns=n_theta,
         condition=condition,
+        samples=N,
+        growth=growth,
     )
 
 

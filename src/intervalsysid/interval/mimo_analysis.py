@@ -21,42 +21,97 @@ the shared denominator's root clusters and stability, and the closed loop with a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from dataclasses import fields as dataclass_fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms
 from intervalsysid.interval.envelope import (
+    _COORD_PARTS,
     Envelope,
     _check_grid,
+    _value_set_parts,
     default_frequency_grid,
     frequency_envelope,
 )
-from intervalsysid.interval.family import Controller
-from intervalsysid.interval.mimo import MIMOController, MIMOFamily, frequency_scaled_mimo
+from intervalsysid.interval.family import AffineFamily, AffinePolynomial, Controller
+from intervalsysid.interval.mimo import (
+    AffineMatrixPolynomial,
+    MIMOController,
+    MIMOFamily,
+    frequency_scaled_mimo,
+)
 from intervalsysid.interval.mimo_stability import (
     MIMOStability,
     as_mimo_controller,
     mimo_closed_loop_stability,
 )
 from intervalsysid.interval.roots import RootClusters, family_root_clusters, plot_root_clusters
-from intervalsysid.interval.sigma import MAX_EXACT_VERTICES, affine_sigma_max, sigma_max
+from intervalsysid.interval.sigma import (
+    MAX_EXACT_VERTICES,
+    affine_sigma_max,
+    entrywise_sigma_max,
+    sigma_max,
+)
 from intervalsysid.interval.stability import StabilityResult, family_stability
 from intervalsysid.interval.valueset import value_set
 from intervalsysid.jsonutil import float_list, float_or_none
 
 __all__ = [
+    "ChannelEnvelope",
     "MIMOFamilyAnalysis",
     "SingularValueEnvelope",
     "analyze_mimo_family",
+    "channel_envelope",
     "channel_envelopes",
     "singular_value_envelope",
 ]
 
 _CHUNK = 4096
-"""Frequencies per value-set / singular-value evaluation."""
+"""Most frequencies per value-set / singular-value evaluation."""
+
+_CHUNK_NUMBERS = 1 << 21
+"""Generator values (frequencies x coordinates x entries) per chunk: about 32 MB."""
+
+
+def _values(coeffs: NDArray[np.float64], x: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """Values ``(R, P)`` of the polynomials ``coeffs`` ``(R, L)`` (descending) at ``x``.
+
+    A product with the powers of ``x`` (two real matrix products): many polynomials of a
+    moderate degree at once, with the rounding of Horner's rule in order of magnitude
+    (``O(L eps sum_j |c_j| |x|^j)``), much faster than Horner's rule on a large stack.
+    """
+    n = coeffs.shape[1]
+    powers = np.ones((n, x.size), dtype=complex)
+    for j in range(n - 2, -1, -1):
+        powers[j] = powers[j + 1] * x
+    return coeffs @ powers.real + 1j * (coeffs @ powers.imag)
+
+
+def _entry_basis(
+    num: AffineMatrixPolynomial,
+) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.bool_]] | None:
+    """The numerator basis as one polynomial per element, if each lives in one entry.
+
+    Returns ``(rows, entries, used)``: ``rows[i]`` is the half width times the nonzero
+    entry of the ``i``-th used basis element, ``entries[i]`` its flat index
+    ``output * r + input``, ``used`` marks the basis elements that are not zero.  None when
+    some element has two or more nonzero entries.
+    """
+    k, q, r, n = num.basis.shape
+    support = np.any(num.basis != 0.0, axis=-1).reshape(k, q * r)
+    counts = support.sum(axis=1)
+    if np.any(counts > 1):
+        return None
+    used = counts == 1
+    ent = np.argmax(support[used], axis=1) if np.any(used) else np.zeros(0, dtype=np.intp)
+    flat = num.basis.reshape(k, q * r, n)[used]
+    rows = num.half_width[used, None] * flat[np.arange(flat.shape[0]), ent]
+    return rows, ent.astype(np.intp), used
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +192,7 @@ def singular_value_envelope(
     *,
     max_vertices: int = MAX_EXACT_VERTICES,
     seed: int = 0,
+    structured: bool = True,
 ) -> SingularValueEnvelope:
     """Bounds of ``max sigma_max(G)`` over the family at each frequency, and attaining members.
 
@@ -183,20 +239,40 @@ def singular_value_envelope(
     d_in = np.empty(f.size, dtype=bool)
     coords_b = np.empty((f.size, kd))
     center = np.empty(f.size)
-    for s in range(0, f.size, _CHUNK):
-        xs = x[s : s + _CHUNK]
-        c, g = num.values(xs)
-        b = affine_sigma_max(c, g, max_vertices=max_vertices, seed=seed)
-        n_upper[s : s + _CHUNK] = b.upper
-        n_att[s : s + _CHUNK] = b.attained
-        exact[s : s + _CHUNK] = b.exact
-        coords_a[s : s + _CHUNK] = num.center + b.vertex * num.half_width
+    sparse = _entry_basis(num) if structured else None
+    if sparse is None:
+        width = max(kn, 1) * q * r
+    else:
+        width = max(int(np.bincount(sparse[1], minlength=q * r).max(initial=1)), 1) * q * r
+    # Frequencies per chunk: the generators of a chunk stay near _CHUNK_NUMBERS numbers.
+    chunk = int(np.clip(_CHUNK_NUMBERS // width, 64, _CHUNK))
+    center_coeffs = num.coefficients(num.center).reshape(q * r, -1)
+    gen_coeffs = (
+        (num.half_width[:, None, None, None] * num.basis).reshape(kn * q * r, num.degree + 1)
+        if sparse is None
+        else sparse[0]
+    )
+    for s in range(0, f.size, chunk):
+        xs = x[s : s + chunk]
+        c = _values(center_coeffs, xs).T.reshape(xs.size, q, r)
+        if sparse is None:
+            g = _values(gen_coeffs, xs).T.reshape(xs.size, kn, q, r)
+            b = affine_sigma_max(c, g, max_vertices=max_vertices, seed=seed, structured=structured)
+        else:
+            vals = _values(gen_coeffs, xs).T
+            b = entrywise_sigma_max(c, vals, sparse[1], max_vertices=max_vertices, seed=seed)
+        vertex = np.ones((xs.size, kn))  # basis elements that are zero: any vertex
+        vertex[:, slice(None) if sparse is None else sparse[2]] = b.vertex
+        n_upper[s : s + chunk] = b.upper
+        n_att[s : s + chunk] = b.attained
+        exact[s : s + chunk] = b.exact
+        coords_a[s : s + chunk] = num.center + vertex * num.half_width
         vd = value_set(fam.denominator, xs)
-        d_min[s : s + _CHUNK] = vd.distance
-        d_in[s : s + _CHUNK] = vd.contains_origin
-        coords_b[s : s + _CHUNK] = vd.argmin_coords
+        d_min[s : s + chunk] = vd.distance
+        d_in[s : s + chunk] = vd.contains_origin
+        coords_b[s : s + chunk] = vd.argmin_coords
         with np.errstate(divide="ignore", invalid="ignore"):
-            center[s : s + _CHUNK] = sigma_max(c) / np.abs(vd.center)
+            center[s : s + chunk] = sigma_max(c) / np.abs(vd.center)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         upper = np.where(d_in, np.inf, n_upper / d_min)
         attained = np.where(d_in & (n_att > 0), np.inf, n_att / d_min)
@@ -218,10 +294,98 @@ def singular_value_envelope(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class ChannelEnvelope(Envelope):
+    """The :class:`~intervalsysid.interval.envelope.Envelope` of one channel of a MIMO family.
+
+    Computed on the channel's own coordinates (``reduced``: the entry family without the
+    numerator basis polynomials that are zero in this channel; a structure-1 family of a
+    ``28 x 2`` model carries 1176 coordinates, 21 per channel), which changes no value set.
+    ``family`` is the full entry (``MIMOFamily.entry``): the attaining members
+    (:attr:`upper_coords`, :attr:`lower_coords`, :meth:`member`) are in its coordinates, the
+    dropped ones at their box centre.
+    """
+
+    reduced: AffineFamily | None = None
+    kept: NDArray[np.bool_] | None = None
+
+    def _full(self, coords: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self.kept is None:
+            return coords
+        out = np.broadcast_to(
+            self.family.numerator.center, (*coords.shape[:-1], self.kept.size)
+        ).copy()
+        out[..., self.kept] = coords
+        return out
+
+    def _parts(self, f: NDArray[np.float64]) -> dict[str, NDArray[Any]]:
+        fam = self.family if self.reduced is None else self.reduced
+        return _value_set_parts(fam, f, _COORD_PARTS)[0]
+
+    @property
+    def upper_coords(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, B)``: the members attaining the upper envelope, one row per frequency."""
+        got = self._parts(self.frequency_hz)
+        return self._full(got["n_argmax"]), got["d_argmin"]
+
+    @property
+    def lower_coords(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(A, B)``: the members attaining the lower envelope, one row per frequency."""
+        got = self._parts(self.frequency_hz)
+        return self._full(got["n_argmin"]), got["d_argmax"]
+
+    def member(
+        self, index: int, which: str = "upper"
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Coordinates ``(a, b)`` of the member attaining the ``"upper"``/``"lower"`` envelope."""
+        got = self._parts(self.frequency_hz[[index]])
+        if which == "upper":
+            return self._full(got["n_argmax"])[0], got["d_argmin"][0]
+        return self._full(got["n_argmin"])[0], got["d_argmax"][0]
+
+
+def channel_envelope(
+    family: MIMOFamily, output: int | str, input: int | str, frequency_hz: ArrayLike
+) -> ChannelEnvelope:
+    """Exact envelope of one channel: :func:`frequency_envelope` of ``family.entry(i, j)``.
+
+    The basis polynomials that are zero in the channel are dropped first (they change no
+    value set); the result is a :class:`ChannelEnvelope` whose members are in the full
+    family's coordinates.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> env = channel_envelope(mimo_example(), "y2", "u1", [0.0, 1.0])
+    >>> a, b = env.member(1)
+    >>> len(a) == mimo_example().n_params[0]
+    True
+    """
+    full = family.entry(output, input)
+    num = full.numerator
+    kept = np.any(num.basis != 0.0, axis=1)
+    if np.all(kept):
+        reduced, mask = None, None
+    else:
+        reduced = replace(
+            full,
+            numerator=AffinePolynomial(
+                num.nominal, num.basis[kept], num.lower[kept], num.upper[kept]
+            ),
+        )
+        mask = kept
+    env = frequency_envelope(full if reduced is None else reduced, frequency_hz)
+    fields = {f.name: getattr(env, f.name) for f in dataclass_fields(Envelope)}
+    fields["family"] = full
+    return ChannelEnvelope(**fields, reduced=reduced, kept=mask)
+
+
 def channel_envelopes(
     family: MIMOFamily, frequency_hz: ArrayLike
-) -> tuple[tuple[Envelope, ...], ...]:
-    """Exact envelopes of every channel: ``[outputs][inputs]`` of :class:`Envelope`.
+) -> tuple[tuple[ChannelEnvelope, ...], ...]:
+    """Exact envelopes of every channel: ``[outputs][inputs]`` of :class:`ChannelEnvelope`.
+
+    Each is :func:`channel_envelope` (the channel's zero basis polynomials dropped).
 
     Examples
     --------
@@ -232,8 +396,7 @@ def channel_envelopes(
     """
     q, r = family.shape
     return tuple(
-        tuple(frequency_envelope(family.entry(i, j), frequency_hz) for j in range(r))
-        for i in range(q)
+        tuple(channel_envelope(family, i, j, frequency_hz) for j in range(r)) for i in range(q)
     )
 
 

@@ -27,14 +27,21 @@ The gap between the two is stated in ``docs/interval.md`` ("The singular-value b
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
-from intervalsysid.interval.valueset import zonotope_vertices
+from intervalsysid.interval.valueset import _VertexCoords, zonotope_vertices
 
-__all__ = ["SigmaMaxBounds", "affine_sigma_max", "sigma_max", "sigma_max_upper_bound"]
+__all__ = [
+    "SigmaMaxBounds",
+    "affine_sigma_max",
+    "entrywise_sigma_max",
+    "sigma_max",
+    "sigma_max_upper_bound",
+]
 
 MAX_EXACT_VERTICES = 4096
 """Largest number of box vertices enumerated for the exact maximum."""
@@ -46,6 +53,11 @@ _CHUNK_MATRICES = 1 << 16
 def sigma_max(matrices: ArrayLike) -> NDArray[np.float64]:
     """Largest singular value of each matrix of a stack ``(..., q, r)``.
 
+    A row or column is its 2-norm; with ``min(q, r) == 2`` the largest eigenvalue of the
+    ``2 x 2`` Gram matrix in closed form (each matrix scaled by its largest modulus first, so
+    nothing overflows; the largest singular value is well conditioned, relative error a few
+    ``eps``); otherwise batched singular values.
+
     Examples
     --------
     >>> sigma_max([[[3.0, 0.0], [0.0, 4.0]], [[1.0, 1.0], [1.0, 1.0]]]).tolist()
@@ -54,12 +66,45 @@ def sigma_max(matrices: ArrayLike) -> NDArray[np.float64]:
     m = np.asarray(matrices)
     if m.shape[-1] == 1 or m.shape[-2] == 1:
         return np.asarray(np.sqrt(np.sum(np.abs(m) ** 2, axis=(-2, -1))))
+    if min(m.shape[-2:]) == 2:
+        return _sigma_max_two(m)
     flat = m.reshape(-1, *m.shape[-2:])
     out = np.empty(flat.shape[0])
     for start in range(0, flat.shape[0], _CHUNK_MATRICES):
         block = flat[start : start + _CHUNK_MATRICES]
         out[start : start + _CHUNK_MATRICES] = np.linalg.svd(block, compute_uv=False)[:, 0]
     return out.reshape(m.shape[:-2])
+
+
+def _sigma_max_two(m: NDArray[Any]) -> NDArray[np.float64]:
+    """``sigma_max`` of ``(..., q, 2)`` or ``(..., 2, r)`` stacks: the 2 x 2 Gram matrix."""
+    if m.shape[-2] == 2 and m.shape[-1] != 2:
+        m = np.swapaxes(m, -1, -2)
+    flat = m.reshape(-1, *m.shape[-2:])
+    out = np.empty(flat.shape[0])
+    step = max(1, _CHUNK_MATRICES * 8 // max(flat.shape[1], 1))
+    for start in range(0, flat.shape[0], step):
+        block = flat[start : start + step]
+        scale = np.max(np.abs(block), axis=(1, 2))
+        scale = np.where(scale > 0, scale, 1.0)
+        b = block / scale[:, None, None]
+        x, y = b[:, :, 0], b[:, :, 1]
+        a = np.einsum("pi,pi->p", x.real, x.real) + np.einsum("pi,pi->p", x.imag, x.imag)
+        d = np.einsum("pi,pi->p", y.real, y.real) + np.einsum("pi,pi->p", y.imag, y.imag)
+        off = np.abs(np.einsum("pi,pi->p", np.conj(x), y)) if np.iscomplexobj(b) else None
+        if off is None:
+            off = np.abs(np.einsum("pi,pi->p", x, y))
+        lam = 0.5 * (a + d) + np.hypot(0.5 * (a - d), off)
+        out[start : start + step] = scale * np.sqrt(lam)
+    return out.reshape(m.shape[:-2])
+
+
+def _top_vectors(
+    mats: NDArray[np.complex128],
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """Top singular vectors ``u`` ``(P, q)`` and ``v`` ``(P, r)``: ``u^H A v = sigma_max``."""
+    u, _, vh = np.linalg.svd(mats, full_matrices=False)
+    return u[:, :, 0], np.conj(vh[:, 0, :])
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,10 +135,10 @@ class SigmaMaxBounds:
     exact: NDArray[np.bool_]
 
 
-def _frobenius_bound(
+def _entry_maxima(
     center: NDArray[np.complex128], gens: NDArray[np.complex128]
 ) -> NDArray[np.float64]:
-    """``sqrt(sum_jl max_t |A(t)_jl|^2)``: exact per-entry maxima (zonotope vertices)."""
+    """``max_t |A(t)_jl|`` per point and entry ``(P, q, r)``: exact (zonotope vertices)."""
     p, k, q, r = gens.shape
     c = center.reshape(p * q * r)
     g = np.moveaxis(gens, 1, -1).reshape(p * q * r, k)
@@ -102,13 +147,17 @@ def _frobenius_bound(
     for s in range(0, c.size, step):
         v, _, _ = zonotope_vertices(c[s : s + step], g[s : s + step])
         out[s : s + step] = np.max(np.abs(v), axis=1)
-    return np.asarray(np.sqrt(np.sum(out.reshape(p, q * r) ** 2, axis=1)))
+    return out.reshape(p, q, r)
 
 
 def sigma_max_upper_bound(center: ArrayLike, generators: ArrayLike) -> NDArray[np.float64]:
     """The cheap guaranteed upper bound of :func:`affine_sigma_max` (no vertex, no ascent).
 
-    The smaller of the triangle-inequality and the Frobenius bounds (module docstring).
+    The smaller of the triangle inequality ``sigma_max(A_0) + sum_i sigma_max(A_i)`` and the
+    entrywise bound ``sigma_max(M)``, ``M_jl = max_t |A(t)_jl|`` (exact per entry: zonotope
+    vertices).  The entrywise bound holds because ``sigma_max(A) <= sigma_max(|A|)`` and
+    ``sigma_max`` of a nonnegative matrix does not decrease when its entries grow; it is never
+    above the Frobenius bound ``sqrt(sum_jl M_jl^2)``.
 
     Examples
     --------
@@ -122,14 +171,14 @@ def sigma_max_upper_bound(center: ArrayLike, generators: ArrayLike) -> NDArray[n
     if g.shape[1] == 0:
         return sigma_max(c)
     tri = sigma_max(c) + sigma_max(g).sum(axis=1)
-    return np.minimum(tri, _frobenius_bound(c, g))
+    return np.minimum(tri, sigma_max(_entry_maxima(c, g)))
 
 
 def _enumerate(
     center: NDArray[np.complex128], gens: NDArray[np.complex128]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact maximum over all ``2**k`` vertices: values ``(P,)`` and vertices ``(P, k)``."""
-    p, k = gens.shape[:2]
+    p, k, q, r = gens.shape
     linear = not np.any(center)
     # A linear family (A_0 = 0) is symmetric in t: half the vertices suffice.
     n = 2 ** (k - 1) if linear and k > 0 else 2**k
@@ -140,12 +189,26 @@ def _enumerate(
     per = max(1, _CHUNK_MATRICES // max(n, 1))
     for s in range(0, p, per):
         g = gens[s : s + per]
-        mats = center[s : s + per, None] + np.einsum("vk,pkqr->pvqr", signs, g)
+        pc = g.shape[0]
+        # One product for the chunk: (V, k) @ (k, Pc q r); many small batched products are
+        # slow (and slower still with several BLAS threads).
+        flat = np.moveaxis(g, 1, 0).reshape(k, pc * q * r)
+        mats = center[s : s + per, None] + np.moveaxis(
+            (signs @ flat).reshape(n, pc, q, r), 0, 1
+        )
         vals = sigma_max(mats)  # (Pc, V)
         i = np.argmax(vals, axis=1)
         best[s : s + per] = np.take_along_axis(vals, i[:, None], axis=1)[:, 0]
         arg[s : s + per] = i
     return best, signs[arg]
+
+
+def _combine(
+    center: NDArray[np.complex128], gens: NDArray[np.complex128], t: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``A_0 + sum_i t_i A_i`` per point: ``(P, q, r)``."""
+    p, k, q, r = gens.shape
+    return center + np.einsum("pk,pke->pe", t, gens.reshape(p, k, q * r)).reshape(p, q, r)
 
 
 def _ascent(
@@ -154,18 +217,27 @@ def _ascent(
     t: NDArray[np.float64],
     iterations: int = 30,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Sign iterations ``t_i = sign(Re(u^H A_i v))`` from the vertices ``t`` ``(P, k)``."""
+    """Sign iterations ``t_i = sign(Re(u^H A_i v))`` from the vertices ``t`` ``(P, k)``.
+
+    Each point iterates until its signs stop changing (at most ``iterations`` steps); the
+    points still moving are the only ones evaluated.
+    """
+    p, k, q, r = gens.shape
+    flat = gens.reshape(p, k, q * r)
+    t = t.copy()
+    active = np.arange(p)
     for _ in range(iterations):
-        mats = center + np.einsum("pk,pkqr->pqr", t, gens)
-        u, _, vh = np.linalg.svd(mats)
-        uu, vv = u[:, :, 0], np.conj(vh[:, 0, :])
-        proj = np.einsum("pq,pkqr,pr->pk", np.conj(uu), gens, vv).real
-        new = np.where(proj >= 0.0, 1.0, -1.0)
-        if np.array_equal(new, t):
+        if active.size == 0:
             break
-        t = new
-    mats = center + np.einsum("pk,pkqr->pqr", t, gens)
-    return sigma_max(mats), t
+        g = flat[active]
+        u, v = _top_vectors(_combine(center[active], gens[active], t[active]))
+        w = (np.conj(u)[:, :, None] * v[:, None, :]).reshape(-1, q * r)
+        proj = np.einsum("pke,pe->pk", g, w).real
+        new = np.where(proj >= 0.0, 1.0, -1.0)
+        moved = np.any(new != t[active], axis=1)
+        t[active] = new
+        active = active[moved]
+    return sigma_max(_combine(center, gens, t)), t
 
 
 def _partial_bound(
@@ -175,7 +247,7 @@ def _partial_bound(
 
     With ``E`` the ``log2(vertices)`` generators of largest norm (per point) and ``R`` the
     rest, ``max sigma(A_0 + A_E + A_R) <= max sigma(A_0 + A_E) + max sigma(A_R)``; the first
-    term is enumerated, the second bounded (triangle / Frobenius).
+    term is enumerated, the second bounded (triangle / entrywise).
     """
     p, k = gens.shape[:2]
     m = min(k, int(np.log2(max(vertices, 1))))
@@ -198,7 +270,7 @@ def _flips(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Greedy single-sign flips after the ascent: take the best improving flip, repeat."""
     for _ in range(rounds):
-        base = center + np.einsum("pk,pkqr->pqr", t, gens)
+        base = _combine(center, gens, t)
         # Flipping t_i changes A by -2 t_i A_i.
         cand = base[:, None] - 2.0 * t[:, :, None, None] * gens
         vals = sigma_max(cand)  # (P, k)
@@ -214,6 +286,19 @@ def _flips(
     return val, t
 
 
+def _entry_sparse(
+    generators: NDArray[np.complex128],
+) -> tuple[NDArray[np.complex128], NDArray[np.intp]] | None:
+    """``(values (P, k), entries (k,))`` if every generator has at most one nonzero entry."""
+    p, k, q, r = generators.shape
+    nz = np.any(generators != 0, axis=0).reshape(k, q * r)
+    if np.any(nz.sum(axis=1) > 1):
+        return None
+    entries = np.argmax(nz, axis=1)
+    values = generators.reshape(p, k, q * r)[:, np.arange(k), entries]
+    return values, entries
+
+
 def affine_sigma_max(
     center: ArrayLike,
     generators: ArrayLike,
@@ -222,6 +307,7 @@ def affine_sigma_max(
     partial_vertices: int = 256,
     starts: int = 4,
     seed: int = 0,
+    structured: bool = True,
 ) -> SigmaMaxBounds:
     """Bounds of the largest singular value of ``A_0 + sum_i t_i A_i`` over ``[-1, 1]^k``.
 
@@ -238,6 +324,9 @@ def affine_sigma_max(
         generators and bounds the rest (0: no partial enumeration).
     starts : int
         Seeded random vertices the ascent starts from, besides the centre's direction.
+    structured : bool
+        When every generator has a single nonzero entry (at every point), use
+        :func:`entrywise_sigma_max` (False: the general path, for comparison).
 
     Returns
     -------
@@ -267,10 +356,16 @@ def affine_sigma_max(
     if 2**k <= max_vertices:
         val, vert = _enumerate(c, g)
         return SigmaMaxBounds(val, val.copy(), vert, np.ones(p, dtype=bool))
+    sparse = _entry_sparse(g) if structured else None
+    if sparse is not None:
+        return entrywise_sigma_max(
+            c, sparse[0], sparse[1], max_vertices=max_vertices, starts=starts, seed=seed
+        )
     upper = np.minimum(sigma_max_upper_bound(c, g), _partial_bound(c, g, partial_vertices))
     # Ascent from the centre's top singular direction (the largest generator's when A_0 = 0).
-    u, _, vh = np.linalg.svd(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, g[:, 0]))
-    proj = np.einsum("pq,pkqr,pr->pk", np.conj(u[:, :, 0]), g, np.conj(vh[:, 0, :])).real
+    u, v = _top_vectors(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, g[:, 0]))
+    w = (np.conj(u)[:, :, None] * v[:, None, :]).reshape(p, -1)
+    proj = np.einsum("pke,pe->pk", g.reshape(p, k, -1), w).real
     best, vert = _ascent(c, g, np.where(proj >= 0.0, 1.0, -1.0))
     rng = np.random.default_rng(seed)
     for _ in range(int(starts)):
@@ -282,3 +377,149 @@ def affine_sigma_max(
     upper = np.maximum(upper, best)  # the bound holds exactly; rounding may not
     exact = upper <= best * (1.0 + 1e-12)
     return SigmaMaxBounds(upper, best, vert, exact)
+
+
+# ---------------------------------------------------------------------------- entry-sparse
+def _layout(entries: NDArray[np.intp], n_entries: int) -> tuple[NDArray[np.intp], int]:
+    """Slot of each generator within its entry, and the most generators of one entry."""
+    k = entries.size
+    counts = np.bincount(entries, minlength=n_entries)
+    width = max(int(counts.max(initial=0)), 1)
+    order = np.argsort(entries, kind="stable")
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    slot = np.empty(k, dtype=np.intp)
+    slot[order] = np.arange(k) - first[entries[order]]
+    return slot, width
+
+
+def _sparse_ascent(
+    center: NDArray[np.complex128],
+    gr: NDArray[np.float64],
+    gi: NDArray[np.float64],
+    t: NDArray[np.float64],
+    shape: tuple[int, int],
+    iterations: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_ascent` on padded per-entry generators ``gr + j gi`` ``(P, E, K)``.
+
+    ``center`` is flat, ``(P, E)`` with ``E = q r``.
+    """
+    q, r = shape
+    t = t.copy()
+    active = np.arange(t.shape[0])
+    for _ in range(iterations):
+        if active.size == 0:
+            break
+        ta, ra, ia = t[active], gr[active], gi[active]
+        mats = (
+            center[active]
+            + np.einsum("pek,pek->pe", ta, ra)
+            + 1j * np.einsum("pek,pek->pe", ta, ia)
+        )
+        u, v = _top_vectors(mats.reshape(-1, q, r))
+        w = (np.conj(u)[:, :, None] * v[:, None, :]).reshape(-1, q * r, 1)
+        new = np.where(w.real * ra - w.imag * ia >= 0.0, 1.0, -1.0)
+        moved = np.any(new != ta, axis=(1, 2))
+        t[active] = new
+        active = active[moved]
+    mats = center + np.einsum("pek,pek->pe", t, gr) + 1j * np.einsum("pek,pek->pe", t, gi)
+    return sigma_max(mats.reshape(-1, q, r)), t
+
+
+def entrywise_sigma_max(
+    center: ArrayLike,
+    values: ArrayLike,
+    entries: ArrayLike,
+    *,
+    max_vertices: int = MAX_EXACT_VERTICES,
+    starts: int = 4,
+    seed: int = 0,
+    iterations: int = 30,
+) -> SigmaMaxBounds:
+    """:func:`affine_sigma_max` for generators that each live in one entry of the matrix.
+
+    ``A(t) = A_0 + sum_i t_i values_i E_(entries_i)``, ``E_e`` the unit matrix of entry ``e``
+    (flat index ``row * r + column``): the numerator of a MIMO family whose every basis
+    element belongs to one channel (structure 1, the calibrated families).  The entries are
+    then independent zonotopes ``Z_e`` (the box is a product of the entries' boxes), and
+
+    * ``upper`` is the least of the entrywise bound ``sigma_max(M)``, ``M_e = max |Z_e|``,
+      and ``sigma_max(A_0) + sigma_max(R)``, ``R_e = max |Z_e - A_0e|`` (``A - A_0`` has
+      entries of modulus at most ``R_e``), both exact per entry (zonotope vertices); for a
+      single row or column the entrywise bound is the maximum (attained at every entry's
+      largest vertex);
+    * ``attained`` comes from the sign ascent of :func:`affine_sigma_max`, evaluated on the
+      entries (``O(k)`` per step instead of ``O(k q r)``), started from the centre's singular
+      vectors, from every entry's largest vertex and from ``starts`` seeded vertices.
+
+    Parameters
+    ----------
+    center : array_like, shape (P, q, r)
+    values : array_like, shape (P, k)
+        Generator ``i`` at each point (a complex number in entry ``entries[i]``).
+    entries : array_like of int, shape (k,)
+    max_vertices : int
+        Enumerate every vertex (exact) when ``2**k`` is at most this.
+
+    Returns
+    -------
+    SigmaMaxBounds
+
+    Examples
+    --------
+    >>> a0 = np.array([[[1.0, 0.0], [0.0, 1.0]]])
+    >>> b = entrywise_sigma_max(a0, [[0.5, 0.5j, 0.25]], [0, 1, 3], max_vertices=1)
+    >>> bool(b.upper[0] >= b.attained[0] > 1.5)
+    True
+    >>> col = entrywise_sigma_max([[[1.0], [1.0]]], [[0.5, 1.0, 1.0]], [0, 1, 1], max_vertices=1)
+    >>> round(float(col.upper[0]) ** 2, 12), col.exact.tolist()  # 1.5^2 + 3^2, attained
+    (11.25, [True])
+    """
+    c = np.asarray(center, dtype=complex)
+    vals = np.asarray(values, dtype=complex)
+    ent = np.asarray(entries, dtype=np.intp).reshape(-1)
+    if c.ndim != 3 or vals.ndim != 2 or vals.shape != (c.shape[0], ent.size):
+        raise InputError(
+            f"centre {c.shape}, values {vals.shape} and entries {ent.shape} must have shapes "
+            "(P, q, r), (P, k) and (k,)"
+        )
+    p, q, r = c.shape
+    n_e, k = q * r, ent.size
+    if k and (ent.min() < 0 or ent.max() >= n_e):
+        raise InputError(f"entries must be flat indices in [0, {n_e}): row * r + column")
+    if k == 0 or 2**k <= max_vertices:
+        dense = np.zeros((p, k, n_e), dtype=complex)
+        dense[:, np.arange(k), ent] = vals
+        return affine_sigma_max(c, dense.reshape(p, k, q, r), max_vertices=max(max_vertices, 1))
+    slot, width = _layout(ent, n_e)
+    pad = np.zeros((p, n_e, width), dtype=complex)
+    pad[:, ent, slot] = vals
+    cf = c.reshape(p, n_e)
+    # Per-entry zonotopes: the largest modulus, the largest distance from the centre, and
+    # the vertex (signs of the entry's generators) of the largest modulus.
+    verts, order, flip = zonotope_vertices(cf.reshape(-1), pad.reshape(-1, width))
+    mod = np.abs(verts)
+    top = np.argmax(mod, axis=1)
+    m_e = np.take_along_axis(mod, top[:, None], axis=1)[:, 0].reshape(p, q, r)
+    r_e = np.max(np.abs(verts - cf.reshape(-1)[:, None]), axis=1).reshape(p, q, r)
+    ones = np.ones(width)
+    t_top = _VertexCoords(order, flip, -ones, ones)(top).reshape(p, n_e, width)
+    upper = np.minimum(sigma_max(m_e), sigma_max(c) + sigma_max(r_e))
+    gr, gi = pad.real.copy(), pad.imag.copy()
+    # Starts: the centre's singular vectors (the first-order ascent direction), every entry's
+    # largest vertex, seeded random vertices.
+    cu, cv = _top_vectors(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, m_e + 0j))
+    w = (np.conj(cu)[:, :, None] * cv[:, None, :]).reshape(p, n_e, 1)
+    firsts = [np.where(w.real * gr - w.imag * gi >= 0.0, 1.0, -1.0), t_top]
+    rng = np.random.default_rng(seed)
+    firsts += [np.where(rng.random((p, n_e, width)) < 0.5, -1.0, 1.0) for _ in range(int(starts))]
+    best = np.full(p, -np.inf)
+    vert = firsts[0]
+    for t0 in firsts:
+        val, t = _sparse_ascent(cf, gr, gi, t0, (q, r), iterations)
+        better = val > best
+        best = np.where(better, val, best)
+        vert = np.where(better[:, None, None], t, vert)
+    upper = np.maximum(upper, best)  # the bound holds exactly; rounding may not
+    exact = upper <= best * (1.0 + 1e-12)
+    return SigmaMaxBounds(upper, best, vert[:, ent, slot], exact)
