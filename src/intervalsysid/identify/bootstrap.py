@@ -306,8 +306,10 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     """
     if data.outputs > 1:
         return _response_with_initial_state_channels(nominal, data)
-    forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
-    free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
+    # An unstable model overflows over a long record: checked just below, not warned about.
+    with np.errstate(over="ignore", invalid="ignore"):
+        forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
+        free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
     if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
         radius = float(np.max(np.abs(nominal.poles)))
         raise InputError(
@@ -323,8 +325,9 @@ def _response_with_initial_state_channels(
     nominal: NominalModel, data: IOData
 ) -> NDArray[np.float64]:
     """:func:`_response_with_initial_state` of a multi-output record, shape ``(N, q)``."""
-    forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)
-    free = free_response(nominal.A, nominal.C, data.samples)  # (N, q, n)
+    with np.errstate(over="ignore", invalid="ignore"):
+        forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)
+        free = free_response(nominal.A, nominal.C, data.samples)  # (N, q, n)
     if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
         radius = float(np.max(np.abs(nominal.poles)))
         raise InputError(

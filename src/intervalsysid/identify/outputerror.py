@@ -19,17 +19,22 @@ of the record from biasing ``B``.  docs/method.md, section 1, and docs/mimo.md.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ..simulate import _MODAL_CONDITION_LIMIT, free_response, input_regressors
+from ..simulate import free_response, input_regressors
 
 __all__ = ["output_error_input_matrices"]
 
 # Above this condition number of the column-scaled Gram matrix (the square of the
 # regression's), the normal equations lose too many digits and the QR is used.
 _GRAM_CONDITION_LIMIT = 1e10
+
+# Samples per chunk of the state responses of the Gram path (n x n r doubles each).
+_GRAM_CHUNK = 2048
 
 # Samples per QR block: the regressors of one block are samples x q x (n r + q r + n).
 _BLOCK_SAMPLES = 2048
@@ -121,33 +126,33 @@ def _unpack(
     return B, D, x0
 
 
-def _state_responses(
-    A: NDArray[np.float64], u: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """``X(k) = [X_1(k) .. X_r(k)]`` (N, n, n r) with ``X_j(k) = sum_{t<k} A^(k-1-t) u_j(t)``,
-    and the powers ``A^k`` (N, n, n); None when the modes are too ill-conditioned."""
-    from scipy import signal
+def _state_chunks(
+    A: NDArray[np.float64], u: NDArray[np.float64], chunk: int = _GRAM_CHUNK
+) -> Iterator[tuple[int, NDArray[np.float64], NDArray[np.float64]]]:
+    """``(start, X, P)`` for consecutive chunks of samples: ``X[k] = [X_1 .. X_r](start + k)``
+    (n x n r) with ``X_j(k) = sum_{t<k} A^(k-1-t) u_j(t)``, and ``P[k] = A^(start + k)``.
 
-    lam, V = np.linalg.eig(A)
-    if not np.linalg.cond(V) < _MODAL_CONDITION_LIMIT:
-        return None
-    Vinv = np.linalg.inv(V)
+    By the state recursion, in real arithmetic (a defective ``A`` is fine), one chunk in
+    memory at a time; powers below 1e-250 are flushed to zero (subnormals are slow).
+    """
     N, r = u.shape
     n = A.shape[0]
-    X = np.empty((N, n, n * r))
-    for j in range(r):
-        w = np.empty((N, n), dtype=complex)
-        for lnum in range(n):
-            w[:, lnum] = signal.lfilter([0.0, 1.0], [1.0, -lam[lnum]], u[:, j])
-        X[:, :, j * n : (j + 1) * n] = np.real((V[None] * w[:, None, :]) @ Vinv)
-    with np.errstate(divide="ignore"):
-        log_mag = np.log(np.abs(lam))
-    k = np.arange(N)[:, None]
-    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-        mag = np.where(k * log_mag < np.log(1e-250), 0.0, np.exp(k * log_mag))
-    powers = mag * np.exp(1j * k * np.angle(lam))
-    Ak = np.real((V[None] * powers[:, None, :]) @ Vinv)
-    return X, Ak
+    X = np.zeros((n, n * r))
+    Pk = np.eye(n)
+    eye_r = np.tile(np.eye(n), (1, r))  # [I .. I]
+    decayed = False
+    for start in range(0, N, chunk):
+        stop = min(start + chunk, N)
+        Xs = np.empty((stop - start, n, n * r))
+        Ps = np.zeros((stop - start, n, n))
+        for k in range(start, stop):
+            Xs[k - start] = X
+            X = A @ X + eye_r * np.repeat(u[k], n)[None, :]
+            if not decayed:
+                Ps[k - start] = Pk
+                Pk = A @ Pk
+                decayed = bool(np.abs(Pk).max() < 1e-250)
+        yield start, Xs, Ps
 
 
 def _gram_solve(
@@ -165,40 +170,39 @@ def _gram_solve(
     ``n``-vectors, whatever ``q`` is.  Solved with column scaling; None (the caller then
     uses the QR) if the scaled Gram matrix is too ill-conditioned.
     """
-    got = _state_responses(A, u)
-    if got is None:
-        return None
-    X, Ak = got
     r = u.shape[1]
     n, q = A.shape[0], C.shape[0]
     W2 = weight**2
     Cw = C.T @ (W2[:, None] * C)  # (n, n)
-    v = (y * W2) @ C  # (N, n): C^T W^2 y(k)
+    CtW2 = C.T * W2[None, :]  # (n, q)
     nb, nd = n * r, (q * r if feedthrough else 0)
     nt = nb + nd + n
+    xs = slice(nb + nd, nt)
     G = np.zeros((nt, nt))
     b = np.zeros(nt)
-    XC = Cw @ X  # Cw X(k), batched
-    G[:nb, :nb] = X.reshape(-1, nb).T @ XC.reshape(-1, nb)
-    AC = Cw @ Ak
-    xs = slice(nb + nd, nt)
-    G[:nb, xs] = X.reshape(-1, nb).T @ AC.reshape(-1, n)
-    G[xs, xs] = Ak.reshape(-1, n).T @ AC.reshape(-1, n)
-    b[:nb] = X.reshape(-1, nb).T @ v.reshape(-1)
-    b[xs] = Ak.reshape(-1, n).T @ v.reshape(-1)
+    for start, X, Ak in _state_chunks(A, u):
+        k = X.shape[0]
+        uc, yc = u[start : start + k], y[start : start + k]
+        v = (yc * W2) @ C  # (k, n): C^T W^2 y
+        XC = Cw @ X  # batched
+        AC = Cw @ Ak
+        Xf, Af = X.reshape(-1, nb), Ak.reshape(-1, n)
+        G[:nb, :nb] += Xf.T @ XC.reshape(-1, nb)
+        G[:nb, xs] += Xf.T @ AC.reshape(-1, n)
+        G[xs, xs] += Af.T @ AC.reshape(-1, n)
+        b[:nb] += Xf.T @ v.reshape(-1)
+        b[xs] += Af.T @ v.reshape(-1)
+        if feedthrough:
+            for j in range(r):
+                cols = nb + np.arange(q) * r + j  # D_oj sits at o * r + j
+                G[:nb, cols] += np.tensordot(uc[:, j], X, axes=1).T @ CtW2
+                G[cols, xs] += (C @ np.tensordot(uc[:, j], Ak, axes=1)) * W2[:, None]
+            b[nb : nb + nd] += ((yc * W2).T @ uc).reshape(-1)
     if feedthrough:
-        ds = slice(nb, nb + nd)
-        CtW2 = C.T * W2[None, :]  # (n, q)
-        for j in range(r):
-            Sj = np.tensordot(u[:, j], X, axes=1)  # (n, nb)
-            Tj = np.tensordot(u[:, j], Ak, axes=1)  # (n, n)
-            cols = np.arange(q) * r + j  # D_oj at o * r + j
-            G[:nb, nb + cols] = Sj.T @ CtW2
-            G[nb + cols, xs] = (C @ Tj) * W2[:, None]
         uu = u.T @ u
         for o in range(q):
-            G[nb + o * r : nb + (o + 1) * r, nb + o * r : nb + (o + 1) * r] = W2[o] * uu
-        b[ds] = ((y * W2).T @ u).reshape(-1)  # [o, j] -> o * r + j
+            sl = slice(nb + o * r, nb + (o + 1) * r)
+            G[sl, sl] = W2[o] * uu
     G = np.triu(G) + np.triu(G, 1).T
     d = np.sqrt(np.maximum(np.diag(G), np.finfo(float).tiny))
     Gs = G / np.outer(d, d)
