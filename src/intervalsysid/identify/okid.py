@@ -272,9 +272,10 @@ def causal_system_markov(
 
     The ARX state space (:func:`arx_system`) is brought to real Schur form with the roots
     inside the circle of ``radius`` (the unit circle by default) first,
-    ``A = Q [[T11, T12], [0, T22]] Q^T``, and decoupled by the Sylvester equation ``T11 X - X T22 = -T12``; the stable part ``(T11, B1 - X B2, C Q1)``
-    gives ``Y_k = C Q1 T11^(k-1) (B1 - X B2)``.  The unstable part is dropped: on the unit
-    circle it is an anti-causal sequence, not a response of a stable system.  With a stable ARX
+    ``A = Q [[T11, T12], [0, T22]] Q^T``, and decoupled by the Sylvester equation
+    ``T11 X - X T22 = -T12``; the kept part ``(T11, B1 - X B2, C Q1)`` gives
+    ``Y_k = C Q1 T11^(k-1) (B1 - X B2)``.  The rest is dropped: on the unit circle an
+    unstable part is an anti-causal sequence, not a response of a stable system.  With a stable ARX
     model this equals :func:`system_markov` up to rounding.
 
     Examples
