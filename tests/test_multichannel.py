@@ -71,6 +71,16 @@ def test_families_hold_the_realised_models_and_the_nominal(result: MultichannelR
     assert np.all(np.count_nonzero(np.abs(basis).sum(axis=2), axis=1) == 1)
 
 
+def test_families_read_back_from_their_files(result: MultichannelResult) -> None:
+    # More coordinates than a polynomial has coefficients (132 here): the box still reads.
+    from intervalsysid.interval.mimo import MIMOFamily
+
+    fam = result.families["discrete_structure1"]
+    assert fam.numerator.n_params > 101
+    again = MIMOFamily.from_dict(json.loads(json.dumps(fam.to_dict())))
+    assert again.to_dict() == fam.to_dict()
+
+
 def test_bound_is_one_value_per_channel(result: MultichannelResult) -> None:
     assert result.bound.shape == (6, 2)
     assert np.all(result.bound > 0)

@@ -22,6 +22,7 @@ from .identify.era import Mode
 from .identify.nominal import NominalModel
 from .jsonutil import complex_pair, jsonable
 from .jsonutil import float_or_none as _num
+from .outputs import safe_stem
 
 if TYPE_CHECKING:
     from .interval import AffineFamily
@@ -30,6 +31,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ARRAYS_FILE",
     "ARRAY_LIMIT",
+    "CHANNEL_ARRAYS_FILE",
     "SCHEMA",
     "benchmark_record",
     "complex_pair",
@@ -197,14 +199,20 @@ def identify_record(
 
 
 def multichannel_record(
-    result: Any, command: str, extra: Mapping[str, Any] | None = None
+    result: Any,
+    command: str,
+    extra: Mapping[str, Any] | None = None,
+    arrays: dict[str, np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """The ``result.json`` record of a multi-channel run (docs/result-schema.md, "q x r").
 
     The same top-level keys as a single-channel run where they mean the same thing; the
     spectrum is summarised per channel (its arrays would be ``N_s q r`` complex numbers), the
     families are in the family format of docs/interval.md (``inputs``/``outputs``), the bound
-    is one value per channel.
+    is one value per channel.  With ``arrays`` given (what ``run`` does) the record names each
+    family's file (``families/NAME.json``) instead of holding it, and the per-channel
+    envelopes go into ``arrays`` (written as :data:`CHANNEL_ARRAYS_FILE`): at 28 x 2 they are
+    tens of megabytes.
 
     Examples
     --------
@@ -262,15 +270,48 @@ def multichannel_record(
             "skipped": pts.skipped,
         },
         "bound": {"kind": "constant per channel", "value": jsonable(result.bound)},
-        "families": {name: fam.to_dict() for name, fam in result.families.items()},
+        "families": {
+            name: (
+                fam.to_dict()
+                if arrays is None
+                else {
+                    "file": f"families/{safe_stem(name)}.json",
+                    "inputs": list(fam.inputs),
+                    "outputs": list(fam.outputs),
+                    "coordinates": list(fam.n_params),
+                }
+            )
+            for name, fam in result.families.items()
+        },
         "structure3": jsonable(result.structure3),
         "analysis": None
         if result.analysis is None
-        else {name: a.to_dict() for name, a in result.analysis.items()},
+        else {name: _mimo_analysis(name, a, arrays) for name, a in result.analysis.items()},
         "warnings": list(result.warnings),
     }
     if extra:
         out.update(extra)
+    return out
+
+
+CHANNEL_ARRAYS_FILE = "channel_envelopes.npz"
+"""Where a multi-channel run's per-channel envelopes go, beside ``result.json``."""
+
+
+def _mimo_analysis(name: str, analysis: Any, arrays: dict[str, np.ndarray] | None) -> Any:
+    out = analysis.to_dict()
+    if arrays is None:
+        return out
+    stem = safe_stem(name)
+    keys = ("magnitude_lower", "magnitude_upper", "phase_lower_deg", "phase_upper_deg")
+    for ch in out["channels"]:
+        prefix = f"{stem}/{ch['output']}/{ch['input']}"
+        for key in keys:
+            if key in ch:
+                values = np.array([np.nan if v is None else v for v in ch.pop(key)], dtype=float)
+                arrays[f"{prefix}/{key}"] = values
+        ch["stored_in"] = CHANNEL_ARRAYS_FILE
+    arrays[f"{stem}/frequency_hz"] = np.asarray(out["frequency_hz"], dtype=float)
     return out
 
 

@@ -269,7 +269,8 @@ def _write_multichannel(
     from .record import multichannel_record
 
     command = settings.command
-    record = multichannel_record(result, command, extra=extra)
+    arrays: dict[str, Any] = {}
+    record = multichannel_record(result, command, extra=extra, arrays=arrays)
     used = settings_used(settings, result)
     final = _with_settings_used(record, {k: v for k, v in used.items() if k != "data"})
     with folder.writing(command) as tmp:
@@ -289,6 +290,10 @@ def _write_multichannel(
         figures = write_mimo_figures(tmp, result)
         write_mimo_report(tmp / "report.html", final, figures)
         export_mimo_mat(tmp / "model.mat", result)
+        if arrays:
+            from .record import CHANNEL_ARRAYS_FILE
+
+            np.savez_compressed(tmp / CHANNEL_ARRAYS_FILE, **arrays)
         write_json(tmp / "result.json", final)
     return folder.path
 

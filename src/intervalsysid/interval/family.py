@@ -110,8 +110,10 @@ def _number(value: Any, where: str, floor: float = 0.0) -> float:
 
 
 def _number_list(
-    value: Any, where: str, *, allow_empty: bool = True, floor: float = 0.0
+    value: Any, where: str, *, allow_empty: bool = True, floor: float = 0.0, bounds: bool = False
 ) -> NDArray[np.float64]:
+    # ``bounds``: a box's lower or upper list, one value per coordinate (up to MAX_BASIS),
+    # not a polynomial's coefficients (up to MAX_DEGREE + 1).
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if not isinstance(value, (list, tuple)):
@@ -121,7 +123,12 @@ def _number_list(
         )
     if not allow_empty and len(value) == 0:
         raise InputError(f"{where} is empty: give at least one coefficient")
-    if len(value) > MAX_DEGREE + 1:
+    if bounds and len(value) > MAX_BASIS:
+        raise InputError(
+            f"{where} has {len(value)} bounds, above the limit of {MAX_BASIS} coordinates: "
+            "use fewer basis polynomials"
+        )
+    if not bounds and len(value) > MAX_DEGREE + 1:
         raise InputError(
             f"{where} has {len(value)} coefficients, above the limit of {MAX_DEGREE + 1} "
             f"(degree {MAX_DEGREE}): lower the order of the model"
@@ -372,8 +379,8 @@ class AffinePolynomial:
                     "(pad with leading zeros)"
                 )
             rows.append(arr)
-        lower = _number_list(data["lower"], f"{where}.lower")
-        upper = _number_list(data["upper"], f"{where}.upper")
+        lower = _number_list(data["lower"], f"{where}.lower", bounds=True)
+        upper = _number_list(data["upper"], f"{where}.upper", bounds=True)
         for name, arr in (("lower", lower), ("upper", upper)):
             if arr.size != len(rows):
                 raise InputError(

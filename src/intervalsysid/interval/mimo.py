@@ -438,8 +438,8 @@ class AffineMatrixPolynomial:
                     "nominal's length (pad with leading zeros)"
                 )
             elems.append(arr)
-        lower = _number_list(data["lower"], f"{where}.lower")
-        upper = _number_list(data["upper"], f"{where}.upper")
+        lower = _number_list(data["lower"], f"{where}.lower", bounds=True)
+        upper = _number_list(data["upper"], f"{where}.upper", bounds=True)
         for name, arr in (("lower", lower), ("upper", upper)):
             if arr.size != len(elems):
                 raise InputError(

@@ -3,13 +3,19 @@ the shared denominator's root clusters and stability, and the closed loop with a
 
 * **Per-channel envelopes** (exact): entry ``(i, j)`` is a SISO affine family sharing the
   denominator box (:meth:`~intervalsysid.interval.mimo.MIMOFamily.entry`), so its envelope is
-  :func:`~intervalsysid.interval.envelope.frequency_envelope` of that entry.
+  :func:`~intervalsysid.interval.envelope.frequency_envelope` of that entry, computed on
+  the channel's own coordinates (the basis polynomials that are zero in the channel
+  dropped: a structure-1 family of a ``28 x 2`` model has 1176 coordinates, 21 per
+  channel), the shared denominator's value sets once for all channels.
 * **The singular-value envelope** (:func:`singular_value_envelope`): because the boxes are
   independent, ``max_{a,b} sigma_max(N(a)) / |d(b)| = max_a sigma_max(N(a)) / min_b |d(b)|``;
   ``min_b |d(b)|`` is the exact distance of the denominator's value set (a zonotope) from 0
   and ``max_a sigma_max(N(a))`` is bounded by
   :func:`~intervalsysid.interval.sigma.affine_sigma_max` (exact by vertex enumeration when
-  ``2**kN <= 4096``, else a guaranteed upper bound with an attained lower bound).
+  ``2**kN <= 4096``, else a guaranteed upper bound with an attained lower bound), or by
+  :func:`~intervalsysid.interval.sigma.entrywise_sigma_max` when every numerator basis
+  element lives in one channel (structure 1, the calibrated families).  Both on the same
+  grid as the channels.
 * **Denominator**: root clusters and robust stability of the shared denominator, by the
   SISO functions (:func:`~intervalsysid.interval.roots.family_root_clusters`,
   :func:`~intervalsysid.interval.stability.family_stability`).
@@ -21,19 +27,30 @@ the shared denominator's root clusters and stability, and the closed loop with a
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from dataclasses import fields as dataclass_fields
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from threadpoolctl import threadpool_limits
 
 from intervalsysid.interval._poly import polyval
-from intervalsysid.interval._scaling import check_terms
+from intervalsysid.interval._scaling import check_terms, frequency_scaled
+from intervalsysid.interval.envelope import (
+    _CHUNK as _ENV_CHUNK,
+)
+from intervalsysid.interval.envelope import (
+    _CHUNK_VERTICES as _ENV_CHUNK_VERTICES,
+)
 from intervalsysid.interval.envelope import (
     _COORD_PARTS,
     Envelope,
     _check_grid,
+    _times,
+    _unwrapped_angle,
     _value_set_parts,
     default_frequency_grid,
     frequency_envelope,
@@ -58,7 +75,7 @@ from intervalsysid.interval.sigma import (
     sigma_max,
 )
 from intervalsysid.interval.stability import StabilityResult, family_stability
-from intervalsysid.interval.valueset import value_set
+from intervalsysid.interval.valueset import _segment_distance, value_set, zonotope
 from intervalsysid.jsonutil import float_list, float_or_none
 
 __all__ = [
@@ -74,8 +91,29 @@ __all__ = [
 _CHUNK = 4096
 """Most frequencies per value-set / singular-value evaluation."""
 
-_CHUNK_NUMBERS = 1 << 21
-"""Generator values (frequencies x coordinates x entries) per chunk: about 32 MB."""
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _one_blas_thread(fn: _F) -> _F:
+    """Run ``fn`` with one BLAS thread.
+
+    Its products are many and small; on two cores a multithreaded BLAS call leaves a worker
+    spinning that slowed the numpy work after it about twofold (measured on the
+    ``28 x 2`` families: 1.0 s against 1.7 s for a singular-value envelope), as for the
+    bootstrap (``intervalsysid.identify.bootstrap``).
+    """
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with threadpool_limits(1):
+            return fn(*args, **kwargs)
+
+    return cast(_F, wrapper)
+
+
+_CHUNK_NUMBERS = 1 << 18
+"""Generator values (frequencies x coordinates x entries) per chunk: 4 MB, so that the
+work arrays stay small enough to be reused rather than mapped afresh (measured faster)."""
 
 
 def _values(coeffs: NDArray[np.float64], x: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -186,6 +224,7 @@ class SingularValueEnvelope:
         }
 
 
+@_one_blas_thread
 def singular_value_envelope(
     family: MIMOFamily,
     frequency_hz: ArrayLike,
@@ -200,9 +239,13 @@ def singular_value_envelope(
     boxes).  The denominator part is exact (zonotope distance).  The numerator part is exact
     by enumerating the ``2**kN`` vertices when that is at most ``max_vertices``
     (``sigma_max`` is convex in ``a``); otherwise ``upper`` is a guaranteed bound (the least of
-    the triangle-inequality, Frobenius and partial-enumeration bounds) and ``attained`` the
-    value at a vertex found by sign-ascent iterations: the true maximum lies between them
+    the triangle-inequality, entrywise and partial-enumeration bounds; for a numerator whose
+    basis elements each live in one channel, the entrywise Gram bound of
+    :func:`~intervalsysid.interval.sigma.entrywise_sigma_max`) and ``attained`` the value at
+    a vertex found by sign-ascent iterations: the true maximum lies between them
     (``docs/interval.md`` gives the gap measured on an example: a few per cent).
+    ``structured=False`` forces the general path (for comparison: same guarantees, slower
+    on entry-sparse numerators: its generators are dense ``q x r`` matrices).
 
     Examples
     --------
@@ -344,6 +387,22 @@ class ChannelEnvelope(Envelope):
         return self._full(got["n_argmin"])[0], got["d_argmax"][0]
 
 
+def _channel_family(
+    family: MIMOFamily, i: int, j: int
+) -> tuple[AffineFamily, AffineFamily | None, NDArray[np.bool_] | None]:
+    """``(entry, reduced entry or None, kept basis elements or None)`` of channel ``(i, j)``."""
+    full = family.entry(i, j)
+    num = full.numerator
+    kept = np.any(num.basis != 0.0, axis=1)
+    if np.all(kept):
+        return full, None, None
+    reduced = replace(
+        full,
+        numerator=AffinePolynomial(num.nominal, num.basis[kept], num.lower[kept], num.upper[kept]),
+    )
+    return full, reduced, kept
+
+
 def channel_envelope(
     family: MIMOFamily, output: int | str, input: int | str, frequency_hz: ArrayLike
 ) -> ChannelEnvelope:
@@ -361,31 +420,33 @@ def channel_envelope(
     >>> len(a) == mimo_example().n_params[0]
     True
     """
-    full = family.entry(output, input)
-    num = full.numerator
-    kept = np.any(num.basis != 0.0, axis=1)
-    if np.all(kept):
-        reduced, mask = None, None
-    else:
-        reduced = replace(
-            full,
-            numerator=AffinePolynomial(
-                num.nominal, num.basis[kept], num.lower[kept], num.upper[kept]
-            ),
-        )
-        mask = kept
+    i = family._index(output, family.outputs, "output")
+    j = family._index(input, family.inputs, "input")
+    full, reduced, kept = _channel_family(family, i, j)
     env = frequency_envelope(full if reduced is None else reduced, frequency_hz)
+    return _as_channel(env, full, reduced, kept)
+
+
+def _as_channel(
+    env: Envelope,
+    full: AffineFamily,
+    reduced: AffineFamily | None,
+    kept: NDArray[np.bool_] | None,
+) -> ChannelEnvelope:
     fields = {f.name: getattr(env, f.name) for f in dataclass_fields(Envelope)}
     fields["family"] = full
-    return ChannelEnvelope(**fields, reduced=reduced, kept=mask)
+    return ChannelEnvelope(**fields, reduced=reduced, kept=kept)
 
 
+@_one_blas_thread
 def channel_envelopes(
     family: MIMOFamily, frequency_hz: ArrayLike
 ) -> tuple[tuple[ChannelEnvelope, ...], ...]:
     """Exact envelopes of every channel: ``[outputs][inputs]`` of :class:`ChannelEnvelope`.
 
-    Each is :func:`channel_envelope` (the channel's zero basis polynomials dropped).
+    The same numbers as :func:`channel_envelope` (:func:`frequency_envelope` of each
+    channel's own family, bit for bit: tested), computed together: the shared
+    denominator's value sets once, and of the numerators' only what an envelope keeps.
 
     Examples
     --------
@@ -395,8 +456,112 @@ def channel_envelopes(
     (3, 2, (2,))
     """
     q, r = family.shape
-    return tuple(
-        tuple(channel_envelope(family, i, j, frequency_hz) for j in range(r)) for i in range(q)
+    f = _check_grid(frequency_hz, family.entry(0, 0))
+    parts = [_channel_family(family, i, j) for i in range(q) for j in range(r)]
+    own = [full if reduced is None else reduced for full, reduced, _ in parts]
+    scaled = [frequency_scaled(e) for e in own]
+    x = family.points(f) / scaled[0][1]
+    top = float(np.max(np.abs(x)))
+    for fam, w0 in scaled:  # what frequency_envelope checks, with its messages
+        check_terms(
+            [fam.numerator, fam.denominator],
+            top,
+            "envelope",
+            fam.domain,
+            w0,
+            f" ({float(np.max(f)):.3g} Hz, the top of the frequency grid)",
+            "give a grid of lower frequencies, analyse the discrete family, or lower the order"
+            if fam.domain == "s"
+            else None,
+        )
+    den = _den_parts(scaled[0][0].denominator, x)
+    envs = []
+    for (full, reduced, kept), (fam, w0) in zip(parts, scaled, strict=True):
+        n_max, n_dist, n_center, n_lo, n_hi = _numerator_parts(fam.numerator, x)
+        env = _assemble(f, fam, w0, n_max, n_dist, n_center, n_lo, n_hi, den)
+        envs.append(_as_channel(env, full, reduced, kept))
+    return tuple(tuple(envs[i * r : (i + 1) * r]) for i in range(q))
+
+
+def _den_parts(poly: AffinePolynomial, x: NDArray[np.complex128]) -> dict[str, NDArray[Any]]:
+    """The denominator fields an envelope takes from its value sets, along the grid."""
+    keys = ("max_modulus", "distance", "center", "arg_offset_lower", "arg_offset_upper")
+    chunk = int(np.clip(_ENV_CHUNK_VERTICES // max(poly.n_params, 1), 64, _ENV_CHUNK))
+    got: dict[str, list[NDArray[Any]]] = {k: [] for k in (*keys, "contains_origin")}
+    for s in range(0, x.size, chunk):
+        vs = value_set(poly, x[s : s + chunk])
+        for key in got:
+            got[key].append(getattr(vs, key))
+    return {k: np.concatenate(v) for k, v in got.items()}
+
+
+def _numerator_parts(poly: AffinePolynomial, x: NDArray[np.complex128]) -> tuple[NDArray[Any], ...]:
+    """``(max_modulus, distance, center, arg_offset_lower, arg_offset_upper)`` along the grid.
+
+    The arithmetic of :func:`~intervalsysid.interval.valueset.value_set` (so the same
+    numbers, bit for bit: tested), without the attaining coordinates an envelope does not
+    keep.  (One polynomial at a time: batching the channels gave no speed and different
+    roundings.)
+    """
+    k = poly.n_params
+    rows = np.vstack(
+        [(poly.nominal + poly.center @ poly.basis)[None, :], poly.half_width[:, None] * poly.basis]
+    )
+    chunk = int(np.clip(_ENV_CHUNK_VERTICES // max(k, 1), 64, _ENV_CHUNK))
+    acc: list[list[NDArray[Any]]] = [[] for _ in range(5)]
+    for s in range(0, x.size, chunk):
+        vals = polyval(rows, x[s : s + chunk])
+        c, g = vals[0], vals[1:].T
+        v, edges, _, _ = zonotope(c, g)
+        dist, _, _, inside = _segment_distance(v, edges)
+        mod = np.abs(v)
+        m_max = np.argmax(mod, axis=1)
+        max_mod = np.take_along_axis(mod, m_max[:, None], axis=1)[:, 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(c != 0, np.conj(c) / np.abs(c), np.nan)
+            rel = np.angle(v * unit[:, None]) if v.shape[1] else np.zeros_like(v.real)
+        lo = np.where(inside, np.nan, np.min(rel, axis=1))
+        hi = np.where(inside, np.nan, np.max(rel, axis=1))
+        for a, val in zip(acc, (max_mod, np.where(inside, 0.0, dist), c, lo, hi), strict=True):
+            a.append(val)
+    return tuple(np.concatenate(a) for a in acc)
+
+
+def _assemble(
+    f: NDArray[np.float64],
+    fam: AffineFamily,
+    w0: float,
+    n_max: NDArray[np.float64],
+    n_dist: NDArray[np.float64],
+    n_center: NDArray[np.complex128],
+    n_lo: NDArray[np.float64],
+    n_hi: NDArray[np.float64],
+    den: dict[str, NDArray[Any]],
+) -> Envelope:
+    """The :class:`Envelope` from the value sets' fields, as :func:`frequency_envelope` does."""
+    unbounded = den["contains_origin"]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        upper = np.where(unbounded, np.inf, n_max / den["distance"])
+        lower = n_dist / den["max_modulus"]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        center = n_center / den["center"]
+        unit = float(np.power(np.float64(w0), fam.denominator.degree))
+    ref = _unwrapped_angle(center)
+    lo = ref + n_lo - den["arg_offset_upper"]
+    hi = ref + n_hi - den["arg_offset_lower"]
+    return Envelope(
+        frequency_hz=f,
+        magnitude_lower=lower,
+        magnitude_upper=upper,
+        phase_lower_deg=np.degrees(lo),
+        phase_upper_deg=np.degrees(hi),
+        unbounded=unbounded,
+        center_response=center,
+        numerator_max=_times(n_max, unit),
+        numerator_min=_times(n_dist, unit),
+        denominator_max=_times(den["max_modulus"], unit),
+        denominator_min=_times(den["distance"], unit),
+        family=fam,
     )
 
 
@@ -505,6 +670,7 @@ class MIMOFamilyAnalysis:
         }
 
 
+@_one_blas_thread
 def analyze_mimo_family(
     family: MIMOFamily,
     controller: MIMOController | Controller | None = None,

@@ -10,18 +10,32 @@ per point,
 * ``exact``: whether the two agree (to rounding).
 
 With ``2**k <= max_vertices`` (4096 by default) every vertex is evaluated and both are the
-exact maximum.  Otherwise ``upper`` is the smaller of
+exact maximum.  Otherwise ``upper`` is the least of
 
-* the triangle inequality ``sigma_max(A_0) + sum_i sigma_max(A_i)``, and
-* the Frobenius bound ``sqrt(sum_jl max_t |A(t)_jl|^2)``, each entry's largest modulus over
-  the box exact (the entry's values form a zonotope; its largest modulus is at a vertex,
-  :mod:`~intervalsysid.interval.valueset`),
+* the triangle inequality ``sigma_max(A_0) + sum_i sigma_max(A_i)``,
+* the entrywise bound ``sigma_max(M)``, ``M_jl = max_t |A(t)_jl|``, each entry's largest
+  modulus over the box exact (the entry's values form a zonotope; its largest modulus is at
+  a vertex, :mod:`~intervalsysid.interval.valueset`); ``sigma_max(A) <= sigma_max(|A|) <=
+  sigma_max(M)``, and it is never above the Frobenius bound ``sqrt(sum_jl M_jl^2)``,
+* a partial enumeration: the 10 generators of largest norm enumerated (1024 vertices; with
+  two columns or rows from the ``2 x 2`` Gram forms, with a rounding allowance) plus the
+  bound of the rest,
 
 and ``attained`` comes from a cheap ascent: from the top singular vectors ``u, v`` of the
 current ``A(t)``, ``t_i = sign(Re(u^H A_i v))`` maximises the linear lower bound
 ``Re(u^H A(t) v)``, so every step does not decrease ``sigma_max``; it is started from the
-centre's singular vectors and from a few seeded vertices and stops when no sign changes.
-The gap between the two is stated in ``docs/interval.md`` ("The singular-value bound").
+centre's singular vectors, from a few seeded vertices and from the neighbouring points'
+best vertices (the points are usually a frequency grid), then greedy single-sign flips.
+
+When every generator has one nonzero entry (the numerator of a structure-1 or calibrated
+MIMO family: each coordinate belongs to one channel), :func:`entrywise_sigma_max` works on
+the entries instead: the box is a product of the entries' boxes, every entry ranges over its
+own polygon independently, the bound is the smaller of a Gram bound (exact per-entry
+maxima on the diagonal of ``A^H A``, the centre plus per-entry radii off it) and
+``sigma_max(A_0) + sigma_max(R)``, and the ascent moves entries between their polygons'
+vertices (``O(q r)`` per step, not ``O(k q r)``).  The gap between ``upper`` and
+``attained`` is stated in ``docs/interval.md`` ("The singular-value bound") and printed by
+``benchmarks/bench_mimo_analysis.py``.
 """
 
 from __future__ import annotations
@@ -102,9 +116,39 @@ def _sigma_max_two(m: NDArray[Any]) -> NDArray[np.float64]:
 def _top_vectors(
     mats: NDArray[np.complex128],
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """Top singular vectors ``u`` ``(P, q)`` and ``v`` ``(P, r)``: ``u^H A v = sigma_max``."""
-    u, _, vh = np.linalg.svd(mats, full_matrices=False)
-    return u[:, :, 0], np.conj(vh[:, 0, :])
+    """Top singular vectors ``u`` ``(P, q)`` and ``v`` ``(P, r)``: ``u^H A v ~ sigma_max``.
+
+    For the ascent's directions only (the values are always evaluated afresh): with two
+    columns (or rows) the top eigenvector of the ``2 x 2`` Gram matrix in closed form,
+    otherwise a batched SVD.
+    """
+    _, q, r = mats.shape
+    if r != 2 and q == 2:
+        v, u = _top_vectors(np.conj(np.swapaxes(mats, 1, 2)))
+        return u, v
+    if r != 2:
+        uu, _, vh = np.linalg.svd(mats, full_matrices=False)
+        return uu[:, :, 0], np.conj(vh[:, 0, :])
+    scale = np.max(np.abs(mats), axis=(1, 2))
+    m = mats / np.where(scale > 0, scale, 1.0)[:, None, None]
+    x, y = m[:, :, 0], m[:, :, 1]
+    a = np.sum(x.real**2 + x.imag**2, axis=1)
+    d = np.sum(y.real**2 + y.imag**2, axis=1)
+    b = np.sum(np.conj(x) * y, axis=1)
+    lam = 0.5 * (a + d) + np.hypot(0.5 * (a - d), np.abs(b))
+    # Two expressions of the eigenvector of [[a, b], [conj b, d]]: the better conditioned.
+    first = np.stack([b, (lam - a) + 0j], axis=1)
+    second = np.stack([(lam - d) + 0j, np.conj(b)], axis=1)
+    n1, n2 = np.linalg.norm(first, axis=1), np.linalg.norm(second, axis=1)
+    v = np.where((n1 >= n2)[:, None], first, second)
+    nv = np.maximum(n1, n2)
+    v = np.where((nv > 0)[:, None], v / np.where(nv > 0, nv, 1.0)[:, None], [1.0 + 0j, 0j])
+    u = np.einsum("pqr,pr->pq", m, v)
+    nu = np.linalg.norm(u, axis=1)
+    e1 = np.zeros(q, dtype=complex)
+    e1[0] = 1.0
+    u = np.where((nu > 0)[:, None], u / np.where(nu > 0, nu, 1.0)[:, None], e1)
+    return u, v
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,9 +237,7 @@ def _enumerate(
         # One product for the chunk: (V, k) @ (k, Pc q r); many small batched products are
         # slow (and slower still with several BLAS threads).
         flat = np.moveaxis(g, 1, 0).reshape(k, pc * q * r)
-        mats = center[s : s + per, None] + np.moveaxis(
-            (signs @ flat).reshape(n, pc, q, r), 0, 1
-        )
+        mats = center[s : s + per, None] + np.moveaxis((signs @ flat).reshape(n, pc, q, r), 0, 1)
         vals = sigma_max(mats)  # (Pc, V)
         i = np.argmax(vals, axis=1)
         best[s : s + per] = np.take_along_axis(vals, i[:, None], axis=1)[:, 0]
@@ -256,9 +298,45 @@ def _partial_bound(
     order = np.argsort(-sigma_max(gens), axis=1, kind="stable")
     big = np.take_along_axis(gens, order[:, :m, None, None], axis=1)
     rest = np.take_along_axis(gens, order[:, m:, None, None], axis=1)
-    head, _ = _enumerate(center, big)
+    head = _enumerate_two(center, big) if 2 in center.shape[1:] else _enumerate(center, big)[0]
     tail = sigma_max_upper_bound(np.zeros_like(center), rest) if k > m else np.zeros(p)
     return head + tail
+
+
+def _enumerate_two(
+    center: NDArray[np.complex128], gens: NDArray[np.complex128]
+) -> NDArray[np.float64]:
+    """An upper bound of the vertex maximum for two columns (or rows), from Gram forms.
+
+    With ``X = [A_0, A_1, ..., A_k]`` and ``s = (1, t)``, column ``j`` of ``A(t)`` is
+    ``X_j s``, so the ``2 x 2`` Gram matrix of ``A(t)`` has entries ``s^T (X_j^H X_l) s``:
+    ``(k + 1)^2`` products per vertex and entry instead of forming every vertex matrix.
+    The forms are evaluated with a rounding allowance (``(n + 2 k + 8) eps`` times the
+    squared sum of the columns' norms, which bounds the sum of the terms' moduli; ``n`` the
+    columns' length), so this bounds the exact maximum from above; it is not an attained
+    value.
+    """
+    k, r = gens.shape[1], gens.shape[3]
+    x = np.concatenate([center[:, None], gens], axis=1)  # (P, k + 1, q, r)
+    if r != 2:
+        x = np.conj(np.swapaxes(x, 2, 3))  # rows: A A^H has the same largest eigenvalue
+    scale = np.max(np.abs(x), axis=(1, 2, 3))
+    x = x / np.where(scale > 0, scale, 1.0)[:, None, None, None]
+    c0, c1 = x[..., 0], x[..., 1]  # (P, k + 1, n)
+    q00 = np.einsum("pin,pjn->pij", np.conj(c0), c0).real
+    q11 = np.einsum("pin,pjn->pij", np.conj(c1), c1).real
+    q01 = np.einsum("pin,pjn->pij", np.conj(c0), c1)
+    bits = (np.arange(2**k)[:, None] >> np.arange(k)[None, :]) & 1
+    sv = np.concatenate([np.ones((2**k, 1)), np.where(bits == 1, 1.0, -1.0)], axis=1)
+    a = np.einsum("vi,pij,vj->pv", sv, q00, sv, optimize=True)
+    d = np.einsum("vi,pij,vj->pv", sv, q11, sv, optimize=True)
+    b = np.abs(np.einsum("vi,pij,vj->pv", sv, q01, sv, optimize=True))
+    size0 = np.sum(np.linalg.norm(c0, axis=2), axis=1)
+    size1 = np.sum(np.linalg.norm(c1, axis=2), axis=1)
+    n = c0.shape[2]
+    slack = ((n + 2 * k + 8) * np.finfo(float).eps * (size0 + size1) ** 2)[:, None]
+    lam = 0.5 * (a + d) + np.hypot(0.5 * (a - d), b) + 2.0 * slack
+    return np.sqrt(np.max(lam, axis=1)) * scale
 
 
 def _flips(
@@ -304,10 +382,11 @@ def affine_sigma_max(
     generators: ArrayLike,
     *,
     max_vertices: int = MAX_EXACT_VERTICES,
-    partial_vertices: int = 256,
+    partial_vertices: int = 1024,
     starts: int = 4,
     seed: int = 0,
     structured: bool = True,
+    sweeps: int = 1,
 ) -> SigmaMaxBounds:
     """Bounds of the largest singular value of ``A_0 + sum_i t_i A_i`` over ``[-1, 1]^k``.
 
@@ -324,9 +403,12 @@ def affine_sigma_max(
         generators and bounds the rest (0: no partial enumeration).
     starts : int
         Seeded random vertices the ascent starts from, besides the centre's direction.
+    sweeps : int
+        Rounds of starts from the neighbouring points' best vertices (each way).
     structured : bool
         When every generator has a single nonzero entry (at every point), use
-        :func:`entrywise_sigma_max` (False: the general path, for comparison).
+        :func:`entrywise_sigma_max` with its defaults (False: the general path, for
+        comparison).
 
     Returns
     -------
@@ -358,9 +440,7 @@ def affine_sigma_max(
         return SigmaMaxBounds(val, val.copy(), vert, np.ones(p, dtype=bool))
     sparse = _entry_sparse(g) if structured else None
     if sparse is not None:
-        return entrywise_sigma_max(
-            c, sparse[0], sparse[1], max_vertices=max_vertices, starts=starts, seed=seed
-        )
+        return entrywise_sigma_max(c, sparse[0], sparse[1], max_vertices=max_vertices, seed=seed)
     upper = np.minimum(sigma_max_upper_bound(c, g), _partial_bound(c, g, partial_vertices))
     # Ascent from the centre's top singular direction (the largest generator's when A_0 = 0).
     u, v = _top_vectors(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, g[:, 0]))
@@ -368,11 +448,19 @@ def affine_sigma_max(
     proj = np.einsum("pke,pe->pk", g.reshape(p, k, -1), w).real
     best, vert = _ascent(c, g, np.where(proj >= 0.0, 1.0, -1.0))
     rng = np.random.default_rng(seed)
-    for _ in range(int(starts)):
-        val, t = _ascent(c, g, np.where(rng.random((p, k)) < 0.5, -1.0, 1.0))
+    firsts = [np.where(rng.random((p, k)) < 0.5, -1.0, 1.0) for _ in range(int(starts))]
+    for t0 in firsts:
+        val, t = _ascent(c, g, t0)
         better = val > best
         best = np.where(better, val, best)
         vert = np.where(better[:, None], t, vert)
+    # The neighbouring points' best vertices (the coordinates are shared along a grid).
+    for _ in range(int(sweeps) if p > 1 else 0):
+        for shift in (1, -1):
+            val, t = _ascent(c, g, np.roll(vert, shift, axis=0))
+            better = val > best
+            best = np.where(better, val, best)
+            vert = np.where(better[:, None], t, vert)
     best, vert = _flips(c, g, vert, best)
     upper = np.maximum(upper, best)  # the bound holds exactly; rounding may not
     exact = upper <= best * (1.0 + 1e-12)
@@ -393,37 +481,57 @@ def _layout(entries: NDArray[np.intp], n_entries: int) -> tuple[NDArray[np.intp]
 
 
 def _sparse_ascent(
-    center: NDArray[np.complex128],
-    gr: NDArray[np.float64],
-    gi: NDArray[np.float64],
-    t: NDArray[np.float64],
+    offset: NDArray[np.float64],
+    verts: NDArray[np.complex128],
+    normals: NDArray[np.float64],
+    m: NDArray[np.intp],
     shape: tuple[int, int],
     iterations: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`_ascent` on padded per-entry generators ``gr + j gi`` ``(P, E, K)``.
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """The sign ascent on the entries' polygons, by vertex index.
 
-    ``center`` is flat, ``(P, E)`` with ``E = q r``.
+    ``verts`` ``(P, E, V)``: each entry's polygon (counter-clockwise), ``normals`` the angles
+    of its edges' outward normals relative to the first (increasing in ``[0, 2 pi)``),
+    ``offset`` ``(P, E)`` the first normal's angle, ``m`` ``(P, E)`` the starting vertices.
+    Given the top singular vectors ``u, v`` of the current matrix, entry ``e = (i, j)``
+    moves to the vertex maximising ``Re(conj(u_i) v_j z)`` (the one whose normal cone holds
+    the direction ``conj(conj(u_i) v_j)``), which is what ``t_k = sign(Re(u^H A_k v))`` does
+    to the entry's generators; so no step decreases ``sigma_max`` (up to rounding).
+    Returns the values and the vertices.
     """
     q, r = shape
-    t = t.copy()
-    active = np.arange(t.shape[0])
+    p, n_e, nv = verts.shape
+    m = m.copy()
+    flat_v = verts.reshape(p * n_e, nv)
+    flat_n = normals.reshape(p * n_e, nv)
+    cols = np.arange(n_e)[None, :]
+    active = np.arange(p)
     for _ in range(iterations):
         if active.size == 0:
             break
-        ta, ra, ia = t[active], gr[active], gi[active]
-        mats = (
-            center[active]
-            + np.einsum("pek,pek->pe", ta, ra)
-            + 1j * np.einsum("pek,pek->pe", ta, ia)
-        )
-        u, v = _top_vectors(mats.reshape(-1, q, r))
-        w = (np.conj(u)[:, :, None] * v[:, None, :]).reshape(-1, q * r, 1)
-        new = np.where(w.real * ra - w.imag * ia >= 0.0, 1.0, -1.0)
-        moved = np.any(new != ta, axis=(1, 2))
-        t[active] = new
+        rows = (active[:, None] * n_e + cols).reshape(-1)
+        mats = flat_v[rows, m[active].reshape(-1)].reshape(-1, q, r)
+        u, v = _top_vectors(mats)
+        w = (np.conj(u)[:, :, None] * v[:, None, :]).reshape(-1)
+        # Direction conj(w), as an angle relative to the first outward normal; the vertex
+        # is the number of normals below it (a binary search on the sorted normals).
+        psi = np.mod(-np.angle(w) - offset[active].reshape(-1), 2.0 * np.pi)
+        lo = np.zeros(rows.size, dtype=np.intp)
+        hi = np.full(rows.size, nv, dtype=np.intp)
+        while True:
+            open_ = lo < hi
+            if not np.any(open_):
+                break
+            mid = (lo + hi) // 2
+            below = flat_n[rows, np.minimum(mid, nv - 1)] < psi
+            lo = np.where(open_ & below, mid + 1, lo)
+            hi = np.where(open_ & ~below, mid, hi)
+        new = (lo % nv).reshape(-1, n_e)
+        moved = np.any(new != m[active], axis=1)
+        m[active] = new
         active = active[moved]
-    mats = center + np.einsum("pek,pek->pe", t, gr) + 1j * np.einsum("pek,pek->pe", t, gi)
-    return sigma_max(mats.reshape(-1, q, r)), t
+    mats = np.take_along_axis(verts, m[:, :, None], axis=2).reshape(p, q, r)
+    return sigma_max(mats), m
 
 
 def entrywise_sigma_max(
@@ -432,25 +540,36 @@ def entrywise_sigma_max(
     entries: ArrayLike,
     *,
     max_vertices: int = MAX_EXACT_VERTICES,
-    starts: int = 4,
+    starts: int = 0,
     seed: int = 0,
     iterations: int = 30,
+    sweeps: int = 2,
 ) -> SigmaMaxBounds:
     """:func:`affine_sigma_max` for generators that each live in one entry of the matrix.
 
     ``A(t) = A_0 + sum_i t_i values_i E_(entries_i)``, ``E_e`` the unit matrix of entry ``e``
     (flat index ``row * r + column``): the numerator of a MIMO family whose every basis
-    element belongs to one channel (structure 1, the calibrated families).  The entries are
-    then independent zonotopes ``Z_e`` (the box is a product of the entries' boxes), and
+    element belongs to one channel (structure 1, the calibrated families).  The box is then
+    a product of the entries' boxes, entry ``e`` ranges over its own zonotope ``Z_e`` (a
+    polygon, exact: :mod:`~intervalsysid.interval.valueset`), independently of the others,
+    and (with ``c_e`` the centre, ``M_e = max |Z_e|``, ``R_e = max |Z_e - c_e|``):
 
-    * ``upper`` is the least of the entrywise bound ``sigma_max(M)``, ``M_e = max |Z_e|``,
-      and ``sigma_max(A_0) + sigma_max(R)``, ``R_e = max |Z_e - A_0e|`` (``A - A_0`` has
-      entries of modulus at most ``R_e``), both exact per entry (zonotope vertices); for a
-      single row or column the entrywise bound is the maximum (attained at every entry's
-      largest vertex);
-    * ``attained`` comes from the sign ascent of :func:`affine_sigma_max`, evaluated on the
-      entries (``O(k)`` per step instead of ``O(k q r)``), started from the centre's singular
-      vectors, from every entry's largest vertex and from ``starts`` seeded vertices.
+    * ``upper`` is the smaller of ``sigma_max(A_0) + sigma_max(R)`` (``A - A_0`` has entries
+      of modulus at most ``R_e``) and the Gram bound ``sqrt(lambda_max(B))``: for ``r <= q``
+      (else for the rows), ``B_jj = sum_i M_ij^2`` bounds ``|A^H A|_jj`` and
+      ``B_jl = min(sum_i M_ij M_il, |sum_i conj(c_ij) c_il| + sum_i (|c_ij| R_il + R_ij |c_il|
+      + R_ij R_il))`` bounds ``|A^H A|_jl`` over the box, and ``lambda_max`` of a Hermitian
+      matrix is at most that of any nonnegative matrix bounding its moduli (Perron-Frobenius).
+      It is never above the entrywise bound ``sigma_max(M)`` of :func:`sigma_max_upper_bound`,
+      and for a single row or column it is the maximum (every entry at its largest vertex);
+    * ``attained`` comes from the sign ascent of :func:`affine_sigma_max` run on the entries'
+      polygons (each step moves every entry to a vertex: ``O(q r log k)`` instead of
+      ``O(k q r)``), started from the centre's singular vectors, from every entry's largest
+      vertex, from ``starts`` seeded random vertices and then (``sweeps`` times each way)
+      from the direction of the best member of the neighbouring point (the points are
+      usually a frequency grid: neighbours have nearby maximisers; measured on the
+      ``28 x 2`` structure-1 family this finds more than 16 random starts do, at a sixth of
+      the cost).
 
     Parameters
     ----------
@@ -460,6 +579,12 @@ def entrywise_sigma_max(
     entries : array_like of int, shape (k,)
     max_vertices : int
         Enumerate every vertex (exact) when ``2**k`` is at most this.
+    starts, seed : int
+        Seeded random starting vertices (none by default).
+    iterations : int
+        Most ascent steps from one start.
+    sweeps : int
+        Rounds of starts from the neighbouring points' best directions.
 
     Returns
     -------
@@ -495,31 +620,91 @@ def entrywise_sigma_max(
     pad = np.zeros((p, n_e, width), dtype=complex)
     pad[:, ent, slot] = vals
     cf = c.reshape(p, n_e)
-    # Per-entry zonotopes: the largest modulus, the largest distance from the centre, and
-    # the vertex (signs of the entry's generators) of the largest modulus.
+    # Per-entry polygons (2 width vertices, counter-clockwise; zero padding adds repeated
+    # vertices only) with their edges' outward normals.
     verts, order, flip = zonotope_vertices(cf.reshape(-1), pad.reshape(-1, width))
+    gf = np.take_along_axis(np.where(flip, -1.0, 1.0) * pad.reshape(-1, width), order, axis=1)
+    theta = np.arctan2(gf.imag, gf.real)  # sorted, in [0, pi): the edges' directions
+    normals = np.concatenate([theta, theta + np.pi], axis=1) - 0.5 * np.pi
+    first = normals[:, :1]
+    normals = (normals - first).reshape(p, n_e, 2 * width)
+    verts = verts.reshape(p, n_e, 2 * width)
     mod = np.abs(verts)
-    top = np.argmax(mod, axis=1)
-    m_e = np.take_along_axis(mod, top[:, None], axis=1)[:, 0].reshape(p, q, r)
-    r_e = np.max(np.abs(verts - cf.reshape(-1)[:, None]), axis=1).reshape(p, q, r)
-    ones = np.ones(width)
-    t_top = _VertexCoords(order, flip, -ones, ones)(top).reshape(p, n_e, width)
-    upper = np.minimum(sigma_max(m_e), sigma_max(c) + sigma_max(r_e))
-    gr, gi = pad.real.copy(), pad.imag.copy()
-    # Starts: the centre's singular vectors (the first-order ascent direction), every entry's
-    # largest vertex, seeded random vertices.
-    cu, cv = _top_vectors(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, m_e + 0j))
-    w = (np.conj(cu)[:, :, None] * cv[:, None, :]).reshape(p, n_e, 1)
-    firsts = [np.where(w.real * gr - w.imag * gi >= 0.0, 1.0, -1.0), t_top]
+    top = np.argmax(mod, axis=2)
+    m_e = np.take_along_axis(mod, top[:, :, None], axis=2)[:, :, 0].reshape(p, q, r)
+    r_e = np.max(np.abs(verts - cf[:, :, None]), axis=2).reshape(p, q, r)
+    upper = np.minimum(_gram_bound(c, m_e, r_e), sigma_max(c) + sigma_max(r_e))
+    offset = first.reshape(p, n_e)
+    nv = 2 * width
+
+    def support(w: NDArray[np.complex128]) -> NDArray[np.intp]:
+        """Every entry's vertex maximising ``Re(w_e z)``, for ``w`` ``(P, E)``."""
+        psi = np.mod(-np.angle(w) - offset, 2.0 * np.pi)
+        return np.sum(normals < psi[:, :, None], axis=2) % nv
+
+    def direction(mats: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        u, v = _top_vectors(mats)
+        return (np.conj(u)[:, :, None] * v[:, None, :]).reshape(-1, n_e)
+
+    # Starts: the centre's singular vectors (the first-order ascent direction, i.e. one step
+    # from the centre), every entry's largest vertex, seeded random vertices.
+    firsts = [
+        support(direction(np.where(np.any(c != 0, axis=(1, 2))[:, None, None], c, m_e + 0j))),
+        top,
+    ]
     rng = np.random.default_rng(seed)
-    firsts += [np.where(rng.random((p, n_e, width)) < 0.5, -1.0, 1.0) for _ in range(int(starts))]
+    firsts += [rng.integers(0, nv, size=(p, n_e)) for _ in range(int(starts))]
     best = np.full(p, -np.inf)
     vert = firsts[0]
-    for t0 in firsts:
-        val, t = _sparse_ascent(cf, gr, gi, t0, (q, r), iterations)
+
+    def climb(m0: NDArray[np.intp]) -> None:
+        nonlocal best, vert
+        val, m = _sparse_ascent(offset, verts, normals, m0, (q, r), iterations)
         better = val > best
         best = np.where(better, val, best)
-        vert = np.where(better[:, None, None], t, vert)
+        vert = np.where(better[:, None], m, vert)
+
+    for m0 in firsts:
+        climb(m0)
+    # Neighbouring frequencies: start from the direction of the best member of the previous
+    # (then the next) frequency of the grid.
+    for _ in range(int(sweeps)):
+        for shift in (1, -1):
+            if p < 2:
+                break
+            w = direction(np.take_along_axis(verts, vert[:, :, None], axis=2).reshape(p, q, r))
+            climb(support(np.roll(w, shift, axis=0)))
     upper = np.maximum(upper, best)  # the bound holds exactly; rounding may not
     exact = upper <= best * (1.0 + 1e-12)
-    return SigmaMaxBounds(upper, best, vert[:, ent, slot], exact)
+    ones = np.ones(width)
+    t = _VertexCoords(order, flip, -ones, ones)(vert.reshape(-1)).reshape(p, n_e, width)
+    return SigmaMaxBounds(upper, best, t[:, ent, slot], exact)
+
+
+def _gram_bound(
+    center: NDArray[np.complex128], m_e: NDArray[np.float64], r_e: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``sqrt(lambda_max(B))`` of :func:`entrywise_sigma_max` (entries ``(P, q, r)``)."""
+    c, m, rad = center, m_e, r_e
+    if c.shape[1] < c.shape[2]:  # the smaller Gram matrix: A A^H
+        c, m, rad = (np.swapaxes(a, 1, 2) for a in (c, m, rad))
+    ac = np.abs(c)
+    bound = np.einsum("pij,pil->pjl", m, m)
+    near = (
+        np.abs(np.einsum("pij,pil->pjl", np.conj(c), c))
+        + np.einsum("pij,pil->pjl", ac, rad)
+        + np.einsum("pij,pil->pjl", rad, ac)
+        + np.einsum("pij,pil->pjl", rad, rad)
+    )
+    diag = np.einsum("pjj->pj", bound).copy()
+    bound = np.minimum(bound, near)
+    idx = np.arange(bound.shape[1])
+    bound[:, idx, idx] = diag  # the diagonal is exact: sum_i M_ij^2
+    if bound.shape[1] == 1:
+        lam = bound[:, 0, 0]
+    elif bound.shape[1] == 2:
+        a, d, b = bound[:, 0, 0], bound[:, 1, 1], bound[:, 0, 1]
+        lam = 0.5 * (a + d) + np.hypot(0.5 * (a - d), b)
+    else:
+        lam = np.linalg.eigvalsh(bound)[:, -1]
+    return np.asarray(np.sqrt(lam))

@@ -1163,6 +1163,9 @@ def _families_section(record: Mapping[str, Any]) -> str:
     rows = []
     for name, fam in fams.items():
         num, den = fam.get("numerator", {}), fam.get("denominator", {})
+        # A run's record names each family's file and its coordinate counts instead.
+        counts = fam.get("coordinates") or [len(num.get("lower", [])), len(den.get("lower", []))]
+        domain = fam.get("domain", "s" if name.startswith("continuous") else "z")
         an = analysis.get(name) if isinstance(analysis, Mapping) else None
         if an is None:
             verdict: Any = _Raw("&ndash; (not analysed)")
@@ -1176,9 +1179,9 @@ def _families_section(record: Mapping[str, Any]) -> str:
         rows.append(
             [
                 name,
-                fam.get("domain"),
-                len(num.get("lower", [])),
-                len(den.get("lower", [])),
+                domain,
+                counts[0],
+                counts[1],
                 verdict,
                 method,
                 margin,
