@@ -48,6 +48,7 @@ def test_interval_imports_nothing_from_the_identification_code():
                     "scipy",
                     "matplotlib",
                     "control",
+                    "threadpoolctl",  # a declared dependency: one BLAS thread for small problems
                     "__future__",
                     "math",
                     "json",

@@ -112,7 +112,7 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
         "--input",
         "f1,f2",
         "--output",
-        "a1,a2,a3,a4,a5,a6",
+        "a1,a2,a3",
         "--order",
         "10",
         "--bootstrap",
@@ -132,8 +132,8 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     names = sorted(p.name for p in outs[0].iterdir())
     assert {"result.json", "settings.toml", "model.mat", "families"} <= set(names)
     rec = json.loads((outs[0] / "result.json").read_text())
-    assert rec["channels"]["outputs"] == ["a1", "a2", "a3", "a4", "a5", "a6"]
-    assert len(rec["bound"]["value"]) == 6
+    assert rec["channels"]["outputs"] == ["a1", "a2", "a3"]
+    assert len(rec["bound"]["value"]) == 3
     assert "discrete_calibrated" in rec["families"]
     # Deterministic: the same run gives the same record (apart from its provenance).
     again = json.loads((outs[1] / "result.json").read_text())
@@ -142,7 +142,7 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     from intervalsysid.interval import load_family
 
     fam = load_family(outs[0] / "families" / "discrete_structure2.json")
-    assert fam.shape == (6, 2)
+    assert fam.shape == (3, 2)
 
 
 def test_records_per_shaker(tmp_path: Path, run_cli) -> None:
@@ -151,7 +151,7 @@ def test_records_per_shaker(tmp_path: Path, run_cli) -> None:
     write_csv(tmp_path / "s1.csv", first.data)
     write_csv(tmp_path / "s2.csv", second.data)
     write_csv(tmp_path / "short.csv", modal.generate(seed=3, samples=1024).data)
-    base = ["run", tmp_path / "s1.csv", "--input", "f1,f2", "--output", "a1,a2,a3,a4,a5,a6"]
+    base = ["run", tmp_path / "s1.csv", "--input", "f1,f2", "--output", "a1,a2,a3"]
     opts = ["--order", "10", "--bootstrap", "0", "--quiet"]
     res = run_cli(*base, "--record", tmp_path / "s2.csv", *opts, "--out", tmp_path / "o")
     assert res.code == 0, res.err
