@@ -43,7 +43,7 @@ def one_run(seed: int, samples: int, bootstrap: int) -> dict[str, Any]:
     from intervalsysid.examples import modal
     from intervalsysid.families.matrix import matrix_parameter_membership
     from intervalsysid.interval import family_root_clusters
-    from intervalsysid.interval.mimo_analysis import channel_envelopes
+    from intervalsysid.interval.mimo_analysis import response_inside
     from intervalsysid.multichannel import quantify_multichannel
     from intervalsysid.settings import IdentifySettings, UncertaintySettings
 
@@ -72,25 +72,14 @@ def one_run(seed: int, samples: int, bootstrap: int) -> dict[str, Any]:
     for name in [n for n in FAMILIES if n in res.families]:
         fam = res.families[name]
         den_in, num_in = matrix_parameter_membership(fam, p)
-        envs = channel_envelopes(fam, f)
-        covered, widths = [], []
-        for i in range(g_true.shape[1]):
-            for j in range(g_true.shape[2]):
-                env = envs[i][j]
-                b = res.bound[i, j]
-                mag = np.abs(g_true[:, i, j])
-                lo = np.maximum(env.magnitude_lower - b, 0.0)
-                hi = env.magnitude_upper + b
-                covered.append((mag >= lo * (1 - 1e-12)) & (mag <= hi * (1 + 1e-12)))
-                widths.append((hi - lo) / np.abs(g0[:, i, j]))
-        cov = np.concatenate(covered)
+        cov, lo, hi = response_inside(fam, f, g_true, res.bound)
         entry = {
             "inside": den_in and num_in,
             "den": den_in,
             "num": num_in,
             "response": float(cov.mean()),
             "all": bool(cov.all()),
-            "width": float(np.median(np.concatenate(widths))),
+            "width": float(np.median((hi - lo) / np.abs(g0))),
         }
         if name != "discrete_structure1":
             clusters = family_root_clusters(fam.entry(0, 0))

@@ -257,17 +257,10 @@ def modal_benchmark_record(result: Any, seed: int, noise: tuple[float, float]) -
         for name, fam in result.families.items():
             if fam.domain != "z":
                 continue
-            from ..interval.mimo_analysis import channel_envelopes
+            from ..interval.mimo_analysis import response_inside
 
-            envs = channel_envelopes(fam, f)
-            inside = []
-            for i in range(q):
-                for j in range(r):
-                    env, b = envs[i][j], result.bound[i, j]
-                    mag = np.abs(g_true[:, i, j])
-                    lo = np.maximum(env.magnitude_lower - b, 0.0)
-                    inside.append((mag >= lo * (1 - 1e-12)) & (mag <= (env.magnitude_upper + b)))
-            coverage[name] = float(np.mean(np.concatenate(inside)))
+            inside = response_inside(fam, f, g_true, result.bound)[0]
+            coverage[name] = float(np.mean(inside))
         out["true_response_coverage"] = coverage
     return out
 

@@ -302,29 +302,11 @@ def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray
     initial transient, which then sits in ``y_e`` and, spread over the whole record by a
     surrogate, inflates every redraw's noise (25 times the true spread of the estimates on
     a Mini-Mast record started in steady state).  The free responses ``C A^k e_i`` of the
-    unit initial states are the regressors of the initial state.
+    unit initial states are the regressors of the initial state.  Shape ``(N,)`` for one
+    output; ``(N, q)`` for several, each channel weighted by its RMS in the fit (as the
+    output-error fit of ``B`` and ``D`` is).
     """
-    if data.outputs > 1:
-        return _response_with_initial_state_channels(nominal, data)
     # An unstable model overflows over a long record: checked just below, not warned about.
-    with np.errstate(over="ignore", invalid="ignore"):
-        forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)[:, 0]
-        free = free_response(nominal.A, nominal.C, data.samples)[:, 0, :]
-    if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
-        radius = float(np.max(np.abs(nominal.poles)))
-        raise InputError(
-            f"the model is unstable (pole radius {radius:.4g}) and its response overflows "
-            f"over {data.samples} samples, so no redraw can be made around it: lower "
-            "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
-        )
-    x0, *_ = np.linalg.lstsq(free, data.y[:, 0] - forced, rcond=None)
-    return forced + free @ x0
-
-
-def _response_with_initial_state_channels(
-    nominal: NominalModel, data: IOData
-) -> NDArray[np.float64]:
-    """:func:`_response_with_initial_state` of a multi-output record, shape ``(N, q)``."""
     with np.errstate(over="ignore", invalid="ignore"):
         forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)
         free = free_response(nominal.A, nominal.C, data.samples)  # (N, q, n)
@@ -335,11 +317,14 @@ def _response_with_initial_state_channels(
             f"over {data.samples} samples, so no redraw can be made around it: lower "
             "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
         )
-    # Each channel weighted by its RMS, as the output-error fit of B and D is.
+    if data.outputs == 1:
+        x0, *_ = np.linalg.lstsq(free[:, 0, :], data.y[:, 0] - forced[:, 0], rcond=None)
+        return forced[:, 0] + free[:, 0, :] @ x0
     w = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
-    n = nominal.order
     x0, *_ = np.linalg.lstsq(
-        (free * w[None, :, None]).reshape(-1, n), ((data.y - forced) * w).reshape(-1), rcond=None
+        (free * w[None, :, None]).reshape(-1, nominal.order),
+        ((data.y - forced) * w).reshape(-1),
+        rcond=None,
     )
     return forced + free @ x0
 

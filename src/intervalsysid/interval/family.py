@@ -136,6 +136,35 @@ def _number_list(
     return np.array([_number(v, f"{where}[{i}]", floor) for i, v in enumerate(value)], dtype=float)
 
 
+def _set_box(
+    family: Any, nominal: NDArray[np.float64], basis: NDArray[np.float64], element: str
+) -> None:
+    """Check the box of an affine (matrix) polynomial and store its arrays read-only.
+
+    One bound pair per basis ``element``, every number finite, ``lower <= upper``; shared by
+    :class:`AffinePolynomial` and :class:`~intervalsysid.interval.mimo.AffineMatrixPolynomial`.
+    """
+    lower = np.asarray(family.lower, dtype=float).reshape(-1)
+    upper = np.asarray(family.upper, dtype=float).reshape(-1)
+    k = basis.shape[0]
+    if lower.size != k or upper.size != k:
+        raise InputError(
+            f"{k} {element}s but {lower.size} lower and {upper.size} upper bounds: "
+            f"give one bound pair per {element}"
+        )
+    for name, arr in (("nominal", nominal), ("basis", basis), ("lower", lower), ("upper", upper)):
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"{name} has non-finite entries: every number must be finite")
+    bad = np.flatnonzero(lower > upper)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"lower[{i}] = {lower[i]:g} exceeds upper[{i}] = {upper[i]:g}: swap or fix the bounds"
+        )
+    for name, arr in (("nominal", nominal), ("basis", basis), ("lower", lower), ("upper", upper)):
+        object.__setattr__(family, name, _readonly(arr))
+
+
 @dataclass(frozen=True, eq=False, repr=False)
 class AffinePolynomial:
     """An affine polynomial family ``p(x, a) = nominal(x) + sum_i a_i basis_i(x)`` over a box.
@@ -178,33 +207,7 @@ class AffinePolynomial:
                 f"basis has shape {basis.shape} but the nominal has {nominal.size} coefficients: "
                 "every basis polynomial must have the nominal's length"
             )
-        lower = np.asarray(self.lower, dtype=float).reshape(-1)
-        upper = np.asarray(self.upper, dtype=float).reshape(-1)
-        k = basis.shape[0]
-        if lower.size != k or upper.size != k:
-            raise InputError(
-                f"{k} basis polynomials but {lower.size} lower and {upper.size} upper bounds: "
-                "give one bound pair per basis polynomial"
-            )
-        for name, arr in (
-            ("nominal", nominal),
-            ("basis", basis),
-            ("lower", lower),
-            ("upper", upper),
-        ):
-            if not np.all(np.isfinite(arr)):
-                raise InputError(f"{name} has non-finite entries: every number must be finite")
-        bad = np.flatnonzero(lower > upper)
-        if bad.size:
-            i = int(bad[0])
-            raise InputError(
-                f"lower[{i}] = {lower[i]:g} exceeds upper[{i}] = {upper[i]:g}: "
-                "swap or fix the bounds"
-            )
-        object.__setattr__(self, "nominal", _readonly(nominal))
-        object.__setattr__(self, "basis", _readonly(basis))
-        object.__setattr__(self, "lower", _readonly(lower))
-        object.__setattr__(self, "upper", _readonly(upper))
+        _set_box(self, nominal, basis, "basis polynomial")
 
     def __repr__(self) -> str:
         return f"<AffinePolynomial: degree {self.degree}, {self.n_params} coordinates>"

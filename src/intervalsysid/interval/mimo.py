@@ -61,6 +61,7 @@ from intervalsysid.interval.family import (
     _number_list,
     _parse_domain,
     _readonly,
+    _set_box,
 )
 
 __all__ = [
@@ -257,33 +258,7 @@ class AffineMatrixPolynomial:
                 f"basis has shape {basis.shape} but the nominal has shape {nominal.shape}: every "
                 "basis element must have the nominal's shape"
             )
-        lower = np.asarray(self.lower, dtype=float).reshape(-1)
-        upper = np.asarray(self.upper, dtype=float).reshape(-1)
-        k = basis.shape[0]
-        if lower.size != k or upper.size != k:
-            raise InputError(
-                f"{k} basis elements but {lower.size} lower and {upper.size} upper bounds: "
-                "give one bound pair per basis element"
-            )
-        for name, arr in (
-            ("nominal", nominal),
-            ("basis", basis),
-            ("lower", lower),
-            ("upper", upper),
-        ):
-            if not np.all(np.isfinite(arr)):
-                raise InputError(f"{name} has non-finite entries: every number must be finite")
-        bad = np.flatnonzero(lower > upper)
-        if bad.size:
-            i = int(bad[0])
-            raise InputError(
-                f"lower[{i}] = {lower[i]:g} exceeds upper[{i}] = {upper[i]:g}: "
-                "swap or fix the bounds"
-            )
-        object.__setattr__(self, "nominal", _readonly(nominal))
-        object.__setattr__(self, "basis", _readonly(basis))
-        object.__setattr__(self, "lower", _readonly(lower))
-        object.__setattr__(self, "upper", _readonly(upper))
+        _set_box(self, nominal, basis, "basis element")
 
     def __repr__(self) -> str:
         q, r = self.shape

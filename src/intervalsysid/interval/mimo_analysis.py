@@ -85,7 +85,9 @@ __all__ = [
     "analyze_mimo_family",
     "channel_envelope",
     "channel_envelopes",
+    "response_inside",
     "singular_value_envelope",
+    "widened",
 ]
 
 _CHUNK = 4096
@@ -707,3 +709,75 @@ def analyze_mimo_family(
     stability = family_stability(entry)
     closed = None if ctrl is None else mimo_closed_loop_stability(family, ctrl)
     return MIMOFamilyAnalysis(family, ctrl, envelopes, sv, clusters, stability, closed)
+
+
+def widened(envelope: Any, bound: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An envelope of ``|G|`` widened by a constant bound ``|Delta G| <= bound``.
+
+    ``[max(min |G| - bound, 0), max |G| + bound]``, the upper ``inf`` where the family is
+    unbounded.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> env = channel_envelopes(mimo_example(), [1.0])[0][0]
+    >>> lo, hi = widened(env, 0.1)
+    >>> bool(hi[0] - lo[0] >= env.magnitude_upper[0] - env.magnitude_lower[0])
+    True
+    """
+    upper = np.where(envelope.unbounded, np.inf, envelope.magnitude_upper) + bound
+    lower = np.maximum(envelope.magnitude_lower - bound, 0.0)
+    return lower, upper
+
+
+def response_inside(
+    family: MIMOFamily,
+    frequency_hz: ArrayLike,
+    response: ArrayLike,
+    bound: ArrayLike | None = None,
+    envelopes: Any = None,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """Where ``|response|`` lies in each channel's envelope widened by its bound.
+
+    Parameters
+    ----------
+    family : MIMOFamily
+    frequency_hz : array_like, shape (F,)
+    response : array_like of complex, shape (F, q, r)
+        E.g. a measured spectrum or the true system's frequency response.
+    bound : array_like, optional
+        ``(q, r)`` (or one number); default the family's own (0 without one).
+    envelopes : optional
+        :func:`channel_envelopes` of the family on the same grid, if already computed.
+
+    Returns
+    -------
+    inside : ndarray of bool, shape (F, q, r)
+        With a relative tolerance of 1e-12 at both edges.
+    lower, upper : ndarray, shape (F, q, r)
+        The widened envelopes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from intervalsysid.interval.mimo_examples import mimo_example
+    >>> fam = mimo_example()
+    >>> a, b = fam.center()
+    >>> g = fam.frequency_response(a, b, [0.5, 1.0])
+    >>> bool(response_inside(fam, [0.5, 1.0], g)[0].all())
+    True
+    """
+    q, r = family.shape
+    f = np.asarray(frequency_hz, dtype=float)
+    if bound is None:
+        bound = family.bound_matrix if family.bound_matrix is not None else 0.0
+    b = np.broadcast_to(np.asarray(bound, dtype=float), (q, r))
+    envs = channel_envelopes(family, f) if envelopes is None else envelopes
+    lower = np.empty((f.size, q, r))
+    upper = np.empty((f.size, q, r))
+    for i in range(q):
+        for j in range(r):
+            lower[:, i, j], upper[:, i, j] = widened(envs[i][j], float(b[i, j]))
+    mag = np.abs(np.asarray(response))
+    inside = (mag >= lower * (1 - 1e-12)) & (mag <= upper * (1 + 1e-12))
+    return inside, lower, upper

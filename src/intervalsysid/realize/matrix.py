@@ -241,6 +241,16 @@ def _point_terms(
     return Delta, h
 
 
+def _changes(
+    problem: MatrixRealizationProblem, indices: ArrayLike, deltas: ArrayLike
+) -> tuple[NDArray[np.int64], NDArray[np.complex128]]:
+    """The points ``(P,)`` and their changes as ``(P, K, q r)``, entries outputs first."""
+    idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
+    dl = np.asarray(deltas, dtype=complex)
+    P, K = dl.shape[:2]
+    return idx, dl.reshape(P, K, problem.outputs * problem.inputs)
+
+
 def realize_matrix_deltas(
     problem: MatrixRealizationProblem, indices: ArrayLike, deltas: ArrayLike
 ) -> NDArray[np.float64]:
@@ -267,11 +277,8 @@ def realize_matrix_deltas(
     >>> bool(np.allclose(fast, realize_matrix_deltas_full(prob, [5], dl), rtol=1e-9, atol=0))
     True
     """
-    idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    dl = np.asarray(deltas, dtype=complex)
-    P, K = dl.shape[:2]
-    E = problem.outputs * problem.inputs
-    dl = dl.reshape(P, K, E)
+    idx, dl = _changes(problem, indices, deltas)
+    P, K, E = dl.shape
     m = problem.order
     Delta, h = _point_terms(problem, idx, dl)
     S = problem._a_rows(idx)  # (P, E, 2, m): rows i of (I - P) G0_e
@@ -318,11 +325,8 @@ def realize_matrix_deltas_projected(
     >>> bool(np.allclose(a, realize_matrix_deltas_full(prob, [5], dl), rtol=1e-9, atol=0))
     True
     """
-    idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    dl = np.asarray(deltas, dtype=complex)
-    P, K = dl.shape[:2]
-    E = problem.outputs * problem.inputs
-    dl = dl.reshape(P, K, E)
+    idx, dl = _changes(problem, indices, deltas)
+    P, K, E = dl.shape
     m = problem.order
     zz, w, Ns = problem.z, problem.weights, problem.z.size
     zd = zz[:, None] ** np.arange(m - 1, -1, -1)[None, :]
@@ -369,12 +373,8 @@ def realize_matrix_deltas_full(
     >>> realize_matrix_deltas_full(prob, [5], np.full((1, 1, 1, 1), 1e-3j)).shape
     (1, 1, 4)
     """
-    idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
-    dl = np.asarray(deltas, dtype=complex)
-    P, K = dl.shape[:2]
-    q, r = problem.outputs, problem.inputs
-    E = q * r
-    dl = dl.reshape(P, K, E)
+    idx, dl = _changes(problem, indices, deltas)
+    P, K, E = dl.shape
     m, n1 = problem.order, problem.num_degree + 1
     zz, w = problem.z, problem.weights
     Ns = zz.size

@@ -345,10 +345,10 @@ def render_report(
     )
 
 
-def _range(r: Sequence[float] | None) -> _Raw:
+def _range(r: Sequence[float] | None, digits: int = 5) -> _Raw:
     if not r:
         return _Raw("&ndash;")
-    return _Raw(f"{_fmt(r[0], 5)} &ndash; {_fmt(r[1], 5)}")
+    return _Raw(f"{_fmt(r[0], digits)} &ndash; {_fmt(r[1], digits)}")
 
 
 def _poly_text(tf: Mapping[str, Any]) -> str:

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..interval.mimo_analysis import widened
 from ..jsonutil import float_list, float_or_none
 from .figures import save_figure
 
@@ -271,18 +272,12 @@ def mode_shape_intervals(result: MultichannelResult) -> dict[str, Any]:
     return {"modes": modes, "lower": lower, "upper": upper, "nominal": mags[0]}
 
 
-def _widened(env: Any, bound: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    upper = np.where(env.unbounded, np.inf, env.magnitude_upper) + bound
-    lower = np.maximum(env.magnitude_lower - bound, 0.0)
-    return lower, upper
-
-
 Curve = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]
 """``(frequency_hz, lower, upper, unbounded)`` of an envelope widened by a channel's bound."""
 
 
 def _curve(env: Any, bound: float) -> Curve:
-    lo, up = _widened(env, bound)
+    lo, up = widened(env, bound)
     return env.frequency_hz, lo, up, np.asarray(env.unbounded, dtype=bool)
 
 
@@ -440,7 +435,7 @@ def channel_summary(
             rel_err = peak / g0.max(axis=0)
         for i in range(q):
             for j in range(r):
-                lo, up = _widened(envs[i][j], bound[i, j])
+                lo, up = widened(envs[i][j], bound[i, j])
                 inside = ((ghat[:, i, j] >= lo) & (ghat[:, i, j] <= up)) | envs[i][j].unbounded
                 coverage[i, j] = float(np.mean(inside))
                 with np.errstate(divide="ignore", invalid="ignore"):
@@ -1133,7 +1128,7 @@ def render_mimo_report(
                 "with that of G_hat",
             )
         )
-    out.append(_modes_section(summary, figs, _embed, _table, _Raw, _fmt))
+    out.append(_modes_section(summary, figs, _embed, _table))
 
     used = record.get("settings_used") or record.get("settings")
     if used:
@@ -1283,9 +1278,9 @@ def _modes_section(
     figs: Mapping[str, Path],
     embed: Any,
     table: Any,
-    raw: Any,
-    fmt: Any,
 ) -> str:
+    from .html import _range
+
     if not summary or not summary.get("modes"):
         return ""
     modes = summary["modes"]
@@ -1297,8 +1292,8 @@ def _modes_section(
                 [
                     k + 1,
                     md.get("kind"),
-                    raw(_range_html(md.get("frequency_hz"), fmt, 6)),
-                    raw(_range_html(md.get("damping_ratio"), fmt)),
+                    _range(md.get("frequency_hz"), 6),
+                    _range(md.get("damping_ratio"), 4),
                 ]
                 for k, md in enumerate(modes)
             ),
@@ -1314,7 +1309,7 @@ def _modes_section(
             for md in modes:
                 rm = md["residue_magnitude"]
                 lo, hi = rm["lower"][i][j], rm["upper"][i][j]
-                row.append(raw(_range_html(None if lo is None or hi is None else [lo, hi], fmt)))
+                row.append(_range(None if lo is None or hi is None else [lo, hi], 4))
             rows.append(row)
     parts.append(
         table(["output", "input"] + [f"mode {k + 1}" for k in range(len(modes))], rows, left=2)
@@ -1323,12 +1318,6 @@ def _modes_section(
         embed(figs.get("mode_shapes"), "Mode shapes: residue-magnitude ranges per channel")
     )
     return "\n".join(parts)
-
-
-def _range_html(r: Sequence[float] | None, fmt: Any, digits: int = 4) -> str:
-    if not r:
-        return "&ndash;"
-    return f"{fmt(r[0], digits)} &ndash; {fmt(r[1], digits)}"
 
 
 def write_mimo_report(
