@@ -3,7 +3,8 @@
 For every seed: a record of :mod:`intervalsysid.examples.modal` (defaults: 8192 samples,
 the benchmark's noise), the interval model of order 10 with the defaults of ``run``
 (H1 spectrum, automatic ranges, SK weighting, a bootstrap of 100 redraws sized by
-leave-one-out), and per family:
+leave-one-out, or with ``--calibration double`` by the double bootstrap, the default of
+``run``), and per family:
 
 - ``inside``: the true parameter vector (denominator and every channel's numerator) is a
   member: its deviation from the nominal lies in the span of the family's bases (to 1e-6
@@ -15,7 +16,8 @@ leave-one-out), and per family:
 - ``poles``: every true pole inside the denominator's root clusters (structure 2 and the
   calibrated family).
 
-Usage: ``python studies/mimo_coverage.py [--seeds 100] [--jobs 2] [--save FILE]``.  The
+Usage: ``python studies/mimo_coverage.py [--seeds 100] [--jobs 2] [--calibration loo]
+[--save FILE]``.  The
 figures of docs/mimo.md come from this script.
 """
 
@@ -38,7 +40,7 @@ FAMILIES = ("discrete_structure1", "discrete_structure2", "discrete_calibrated")
 MAX_HZ = 12.0
 
 
-def one_run(seed: int, samples: int, bootstrap: int) -> dict[str, Any]:
+def one_run(seed: int, samples: int, bootstrap: int, calibration: str = "loo") -> dict[str, Any]:
     from intervalsysid.errors import InputError
     from intervalsysid.examples import modal
     from intervalsysid.families.matrix import matrix_parameter_membership
@@ -53,7 +55,7 @@ def one_run(seed: int, samples: int, bootstrap: int) -> dict[str, Any]:
             rec.data,
             IdentifySettings(10),
             UncertaintySettings(
-                bootstrap=bootstrap, bootstrap_seed=seed, calibration="loo", jobs=1
+                bootstrap=bootstrap, bootstrap_seed=seed, calibration=calibration, jobs=1
             ),
             analyze=False,
         )
@@ -119,6 +121,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--samples", type=int, default=8192)
     ap.add_argument("--bootstrap", type=int, default=100)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--calibration", choices=("loo", "double"), default="loo")
     ap.add_argument("--save", default=None, help="Write the summary and per-seed rows (JSON).")
     args = ap.parse_args(argv)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
@@ -126,9 +129,17 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     if args.jobs > 1:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
             n = len(seeds)
-            runs = list(pool.map(one_run, seeds, [args.samples] * n, [args.bootstrap] * n))
+            runs = list(
+                pool.map(
+                    one_run,
+                    seeds,
+                    [args.samples] * n,
+                    [args.bootstrap] * n,
+                    [args.calibration] * n,
+                )
+            )
     else:
-        runs = [one_run(s, args.samples, args.bootstrap) for s in seeds]
+        runs = [one_run(s, args.samples, args.bootstrap, args.calibration) for s in seeds]
     elapsed = time.perf_counter() - t0
     summary = summarise(runs)
     summary["seconds"] = elapsed

@@ -427,6 +427,20 @@ CASES = [
         ],
         "repeated channel",
     ),
+    Case(
+        "a frequency-shaped bound for several channels",
+        lambda f: [
+            "run",
+            f.npz(
+                "m.npz", u=RNG.standard_normal((600, 2)), y=RNG.standard_normal((600, 2)), dt=0.1
+            ),
+            "--order",
+            "2",
+            "--bound-kind",
+            "weight",
+        ],
+        "is for one input and one output",
+    ),
     # --- settings and options
     Case(
         "malformed TOML",

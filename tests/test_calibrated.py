@@ -110,3 +110,51 @@ def test_gaussian_draws_give_the_textbook_factor():
 def test_level_outside_the_open_interval(level):
     with pytest.raises(InputError, match="strictly between 0 and 1"):
         calibrated_family(np.zeros((30, 2)), np.zeros(2), order=1, dt=1.0, level=level)
+
+
+def test_one_channel_through_the_matrix_path_is_the_single_channel_family():
+    """``matrix_calibrated_family`` of a 1 x 1 model, leave-one-out and double bootstrap:
+    the factor and coverages of ``calibrated_family``, the same box."""
+    from intervalsysid.families.matrix import matrix_calibrated_family
+
+    rng = np.random.default_rng(3)
+    p0 = np.array([-1.2, 0.5, 0.1, 0.3, -0.2])  # order 2: d1, d0, n2, n1, n0
+    draws = p0 + 0.01 * rng.standard_normal((60, 5))
+    centres = draws[:15]
+    inner = [c + 0.012 * rng.standard_normal((12, 5)) for c in centres]
+    for kw in ({}, {"inner": inner, "inner_of": centres}):
+        siso, cal = calibrated_family(draws, p0, 2, "z", 1.0, 0.9, **kw)
+        mimo, mcal = matrix_calibrated_family(
+            draws, p0, 2, (1, 1, 3), ["u"], ["y"], "z", 1.0, 0.9, **kw
+        )
+        assert mcal["factor"] == pytest.approx(cal.factor, rel=1e-12)
+        assert mcal["loo_coverage"] == pytest.approx(cal.loo_coverage, rel=1e-12)
+        assert mcal["method"] == cal.method
+        assert mcal.get("double_coverage") == cal.double_coverage
+        entry = mimo.entry(0, 0)
+        for part in ("numerator", "denominator"):
+            a, b = getattr(entry, part), getattr(siso, part)
+            np.testing.assert_array_equal(a.nominal, b.nominal)
+            # The same box: the same half-widths along the same axes (signs may differ).
+            ha = np.sort(np.abs(a.upper - a.lower) * np.linalg.norm(a.basis, axis=1))
+            hb = np.sort(np.abs(b.upper - b.lower) * np.linalg.norm(b.basis, axis=1))
+            np.testing.assert_allclose(ha[-hb.size :], hb, rtol=1e-9)
+
+
+def test_double_factor_of_several_channels_takes_every_channel_block():
+    """A draw that is inside the denominator's and channel 1's box but far out in channel
+    2's must raise the factor: the channel blocks are sized jointly."""
+    from intervalsysid.families.calibrated import double_factor
+
+    rng = np.random.default_rng(4)
+    m, width = 1, 2
+    p0 = np.zeros(m + 2 * width)
+    centres = 0.01 * rng.standard_normal((12, p0.size))
+    inner = [c + 0.01 * rng.standard_normal((30, p0.size)) for c in centres]
+    ones = np.ones(2 * width)
+    k_joint, _ = double_factor(inner, centres, p0, m, 0.9, np.ones(m), ones, channels=2)
+    shifted = centres.copy()
+    shifted[:, m + width :] += 0.2  # channel 2 of every redrawn record is far from p0
+    inner_s = [x + (s - c) for x, s, c in zip(inner, shifted, centres, strict=True)]
+    k_far, _ = double_factor(inner_s, shifted, p0, m, 0.9, np.ones(m), ones, channels=2)
+    assert k_far > 5 * k_joint

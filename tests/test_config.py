@@ -40,7 +40,9 @@ def test_toml_then_command_line_precedence(run_cli, demo_csv, tmp_path):
 
 
 def test_settings_file_of_a_run_repeats_it(run_cli, demo_csv, tmp_path):
-    r = run_cli("run", demo_csv, "--order", "6", "--out", tmp_path / "a", "-q")
+    # A small double bootstrap (the default rule, fewer redraws): every setting goes to the file.
+    small = ("--bootstrap", "20", "--calibration-draws", "10", "--inner-bootstrap", "3")
+    r = run_cli("run", demo_csv, "--order", "6", *small, "--out", tmp_path / "a", "-q")
     assert r.code == 0, r.err
     r = run_cli("run", "--config", tmp_path / "a" / "settings.toml", "--out", tmp_path / "b", "-q")
     assert r.code == 0, r.err

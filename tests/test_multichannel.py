@@ -71,6 +71,25 @@ def test_families_hold_the_realised_models_and_the_nominal(result: MultichannelR
     assert np.all(np.count_nonzero(np.abs(basis).sum(axis=2), axis=1) == 1)
 
 
+def test_double_bootstrap_sizes_the_calibrated_families(record: IOData) -> None:
+    # The second level as for one channel: the factor is the quantile of how far p0 lies
+    # in the redrawn records' own boxes, and the family still holds the nominal model.
+    res = quantify_multichannel(
+        record,
+        IdentifySettings(10),
+        UncertaintySettings(bootstrap=20, calibration_draws=10, inner_bootstrap=3, jobs=1),
+        analyze=False,
+    )
+    assert not any("double" in w for w in res.warnings)
+    p0 = res.nominal.parameters()
+    for name in ("discrete_calibrated", "continuous_calibrated"):
+        cal = res.calibration[name]
+        assert cal["method"] == "double bootstrap" and "double-bootstrap ratios" in cal["rule"]
+        assert 0.9 <= cal["double_coverage"] <= 1.0 and cal["factor"] > 0
+    assert membership(res.families["discrete_calibrated"], p0) == (True, True)
+    assert res.bootstrap.inner is not None and len(res.bootstrap.inner) == 10
+
+
 def test_families_read_back_from_their_files(result: MultichannelResult) -> None:
     # More coordinates than a polynomial has coefficients (132 here): the box still reads.
     from intervalsysid.interval.mimo import MIMOFamily
@@ -135,6 +154,14 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     assert rec["channels"]["outputs"] == ["a1", "a2", "a3"]
     assert len(rec["bound"]["value"]) == 3
     assert "discrete_calibrated" in rec["families"]
+    cal = rec["calibration"]
+    assert (
+        cal["bootstrap"]["draws"] == 20 and cal["discrete_calibrated"]["method"] == "leave-one-out"
+    )
+    assert (
+        cal["continuous_calibrated"]["factor"] > 0
+        and cal["discrete_calibrated"]["double_coverage"] is None
+    )
     # Deterministic: the same run gives the same record (apart from its provenance).
     again = json.loads((outs[1] / "result.json").read_text())
     rec.pop("provenance"), again.pop("provenance")

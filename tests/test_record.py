@@ -62,7 +62,10 @@ def test_demo_result_has_the_documented_fields(run_cli, tmp_path):
 
 def test_same_seed_same_bytes(run_cli, tmp_path):
     for name in ("a", "b"):
-        assert run_cli("demo", "minimast", "--seed", "4", "--out", tmp_path / name, "-q").code == 0
+        # A small double bootstrap: the redraws' seeds are part of what must repeat.
+        small = ("--bootstrap", "20", "--calibration-draws", "10", "--inner-bootstrap", "3")
+        r = run_cli("demo", "minimast", "--seed", "4", *small, "--out", tmp_path / name, "-q")
+        assert r.code == 0, r.err
     a = json.loads((tmp_path / "a" / "result.json").read_text())
     b = json.loads((tmp_path / "b" / "result.json").read_text())
     a.pop("provenance")

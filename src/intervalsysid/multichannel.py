@@ -14,7 +14,8 @@ is and is not done).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -35,11 +36,12 @@ from .families.matrix import (
 )
 from .identify.bootstrap import bootstrap_nominal
 from .interval.mimo import MIMOFamily
+from .parallel import default_jobs, process_pool
 from .realize.matrix import matrix_realization_problem, realize_matrix_points
 from .selection import Selection, choose_frequencies, default_level
 from .settings import IdentifySettings, UncertaintySettings
 from .spectrum import ErrorSpectrum, MatrixErrorSpectrum, matrix_error_spectrum
-from .stages import StageTimer, identify, reporting
+from .stages import StageTimer, bootstrap_stage, identify, reporting
 
 __all__ = [
     "MatrixPointRealizations",
@@ -197,6 +199,122 @@ def _estimator(unc: UncertaintySettings, records: int, inputs: int) -> str | Non
     return unc.estimator
 
 
+def _calibrated_families(
+    identified: Any,
+    unc: UncertaintySettings,
+    p0: NDArray[np.float64],
+    ps0: NDArray[np.float64],
+    shape_s: tuple[int, ...],
+    cd: float,
+    cn: float,
+    names: tuple[Sequence[str], Sequence[str]],
+    progress: Any,
+    pool: Executor | None,
+) -> tuple[Any, dict[str, MIMOFamily], dict[str, Any]]:
+    """The bootstrap of the identification and the calibrated families, ``z`` and ``s``.
+
+    Sized by the double bootstrap (``unc.calibration == "double"``, the default: the first
+    ``calibration_draws`` redraws each redrawn ``inner_bootstrap`` times) or by
+    leave-one-out, as for one channel.
+    """
+    nominal = identified.nominal
+    m, M = nominal.order, nominal.num_degree
+    q, r = nominal.num.shape[:2]
+    double = unc.calibration == "double"
+    draws = bootstrap_nominal(
+        identified.data,
+        nominal,
+        draws=unc.bootstrap,
+        seed=unc.bootstrap_seed,
+        resampling=unc.resampling,
+        block_length=unc.block_length,
+        jobs=unc.jobs,
+        progress=None
+        if progress is None
+        else (lambda done: progress("bootstrap", done, unc.bootstrap)),
+        inner=unc.inner_bootstrap if double else 0,
+        inner_for=unc.calibration_draws if double else 0,
+        executor=pool,
+    )
+    inner = None if draws.inner is None else [np.atleast_2d(x) for x in draws.inner if len(x)]
+    inner_of = (
+        None
+        if draws.inner is None or draws.inner_parameters_of is None
+        else draws.inner_parameters_of[[len(x) > 0 for x in draws.inner]]
+    )
+
+    def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        deltas = matrix_bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, M, q * r, nominal.dt)
+        return ps0[None] + deltas[1]
+
+    fams: dict[str, MIMOFamily] = {}
+    calibration: dict[str, Any] = {}
+    fams["discrete_calibrated"], calibration["discrete_calibrated"] = matrix_calibrated_family(
+        draws.parameters,
+        p0,
+        m,
+        nominal.num.shape,
+        *names,
+        "z",
+        nominal.dt,
+        unc.coverage_level,
+        name="discrete_calibrated",
+        inner=inner,
+        inner_of=inner_of,
+    )
+    fams["continuous_calibrated"], calibration["continuous_calibrated"] = matrix_calibrated_family(
+        to_s(draws.parameters),
+        ps0,
+        m,
+        shape_s,
+        *names,
+        "s",
+        None,
+        unc.coverage_level,
+        cd,
+        cn,
+        name="continuous_calibrated",
+        inner=None if inner is None else [to_s(x) for x in inner],
+        inner_of=None if inner_of is None else to_s(inner_of),
+    )
+    return draws, fams, calibration
+
+
+class _Analyses:
+    """The families' analyses, on ``pool`` when there is one (started as submitted)."""
+
+    def __init__(self, pool: Executor | None, wanted: bool) -> None:
+        self.pool, self.wanted = pool, wanted
+        self.pending: dict[str, Any] = {}
+
+    def submit(self, name: str, family: MIMOFamily) -> None:
+        if not self.wanted:
+            return
+        from .interval.analysis import analyze_family
+
+        self.pending[name] = (
+            family if self.pool is None else self.pool.submit(analyze_family, family)
+        )
+
+    def results(self, progress: Callable[..., None] | None) -> dict[str, Any]:
+        from .interval.analysis import analyze_family
+
+        out: dict[str, Any] = {}
+        for k, (name, job) in enumerate(self.pending.items()):
+            if progress is not None:
+                progress("analysis", k, len(self.pending))
+            out[name] = job.result() if self.pool is not None else analyze_family(job)
+        if progress is not None:
+            progress("analysis", len(out), len(self.pending))
+        return out
+
+    def cancel(self) -> None:
+        """Drop what has not started (a failure or an interrupt elsewhere)."""
+        for job in self.pending.values():
+            if self.pool is not None:
+                job.cancel()
+
+
 def quantify_multichannel(
     data: IOData | Sequence[IOData],
     ident: IdentifySettings,
@@ -234,6 +352,11 @@ def quantify_multichannel(
     if not records:
         raise InputError("no record given: pass at least one data file")
     unc = unc or UncertaintySettings()
+    if unc.bound_kind != "constant":
+        raise InputError(
+            f"--bound-kind {unc.bound_kind} is for one input and one output: several channels "
+            "take one constant bound per channel; leave --bound-kind out (or give --bound)"
+        )
     timer = timer or StageTimer()
     stage = reporting(timer, progress)
     first = records[0]
@@ -330,72 +453,33 @@ def quantify_multichannel(
     calibration: dict[str, Any] = {}
     draws = None
     notes: list[str] = []
-    if unc.bootstrap:
-        if unc.calibration == "double":
-            notes.append(
-                "the double bootstrap is not available for several channels yet (it would "
-                f"take {unc.bootstrap + unc.calibration_draws * unc.inner_bootstrap} "
-                "identifications): the calibrated families are sized by leave-one-out"
-            )
-        with timer.stage(f"bootstrap ({unc.bootstrap} redraws) and calibrated families"):
-            draws = bootstrap_nominal(
-                identified.data,
-                nominal,
-                draws=unc.bootstrap,
-                seed=unc.bootstrap_seed,
-                resampling=unc.resampling,
-                block_length=unc.block_length,
-                jobs=unc.jobs,
-                progress=None
-                if progress is None
-                else (lambda done: progress("bootstrap", done, unc.bootstrap)),
-                executor=executor,
-            )
-            shape = nominal.num.shape
-            fams["discrete_calibrated"], calibration["discrete_calibrated"] = (
-                matrix_calibrated_family(
-                    draws.parameters,
-                    p0,
-                    m,
-                    shape,
-                    *names,
-                    "z",
-                    nominal.dt,
-                    unc.coverage_level,
-                    name="discrete_calibrated",
-                )
-            )
-            _, dps_draws = matrix_bilinear_deltas(
-                draws.parameters - p0, p0, m, M, q * r, nominal.dt
-            )
-            fams["continuous_calibrated"], calibration["continuous_calibrated"] = (
-                matrix_calibrated_family(
-                    ps0[None] + dps_draws,
-                    ps0,
-                    m,
-                    num_s0.shape,
-                    *names,
-                    "s",
-                    None,
-                    unc.coverage_level,
-                    cd,
-                    cn,
-                    name="continuous_calibrated",
-                )
-            )
     fams = {k: replace(f, bound=bound.copy()) for k, f in fams.items()}
-    analysis = None
-    if analyze:
-        from .interval.analysis import analyze_family
-
-        with timer.stage("analysis (per-channel envelopes, singular values, clusters)"):
-            analysis = {}
-            for k, (name, fam) in enumerate(fams.items()):
-                if progress is not None:
-                    progress("analysis", k, len(fams))
-                analysis[name] = analyze_family(fam)
-            if progress is not None:
-                progress("analysis", len(fams), len(fams))
+    n_jobs = max(1, int(unc.jobs) if unc.jobs else default_jobs())
+    own_pool = executor is None and n_jobs > 1 and (analyze or bool(unc.bootstrap))
+    with process_pool(n_jobs) if own_pool else contextlib.nullcontext(executor) as pool:
+        # The structure families' analyses go first into the pool that the bootstrap then
+        # shares, so that both cores stay busy to the end (at 28 x 2 the six analyses take
+        # half as long as the bootstrap).
+        analyses = _Analyses(pool, analyze)
+        try:
+            for name, fam in fams.items():
+                analyses.submit(name, fam)
+            if unc.bootstrap:
+                with timer.stage(bootstrap_stage(unc)):
+                    draws, calibrated, calibration = _calibrated_families(
+                        identified, unc, p0, ps0, num_s0.shape, cd, cn, names, progress, pool
+                    )
+                fams.update(calibrated)
+                for name in ("discrete_calibrated", "continuous_calibrated"):
+                    fams[name] = replace(fams[name], bound=bound.copy())
+                    analyses.submit(name, fams[name])
+            analysis = None
+            if analyze:
+                with timer.stage("analysis (per-channel envelopes, singular values, clusters)"):
+                    analysis = analyses.results(progress)
+        except BaseException:
+            analyses.cancel()
+            raise
     warnings = list(identified.warnings) + list(spectrum.warnings) + notes
     return MultichannelResult(
         identified=identified,

@@ -653,11 +653,20 @@ def dumps_json(obj: Any, indent: int = 0) -> str:
     if isinstance(obj, dict):
         if not obj:
             return "{}"
-        items = [f"{pad}{json.dumps(str(k))}: {dumps_json(v, indent + 1)}" for k, v in obj.items()]
+        items = [f"{pad}{_encode(str(k))}: {dumps_json(v, indent + 1)}" for k, v in obj.items()]
         return "{\n" + ",\n".join(items) + "\n" + end + "}"
     if isinstance(obj, (list, tuple)):
-        if all(not isinstance(v, (dict, list, tuple)) for v in obj):
-            return json.dumps(list(obj), ensure_ascii=False, allow_nan=False)
+        # Scalars only (the exact types, checked at C speed; anything else the slow way):
+        # one line.  A family file of 28 x 2 channels has some 10^5 such lists.
+        if _SCALARS.issuperset(map(type, obj)) or all(
+            not isinstance(v, (dict, list, tuple)) for v in obj
+        ):
+            return _encode(list(obj))
         items = [pad + dumps_json(v, indent + 1) for v in obj]
         return "[\n" + ",\n".join(items) + "\n" + end + "]"
-    return json.dumps(obj, ensure_ascii=False, allow_nan=False)
+    return _encode(obj)
+
+
+_SCALARS = frozenset({float, int, bool, str, type(None)})
+# One encoder: json.dumps with options builds a new one at every call.
+_encode = json.JSONEncoder(ensure_ascii=False, allow_nan=False).encode

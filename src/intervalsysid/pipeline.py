@@ -38,7 +38,14 @@ from .settings import (
     UncertaintySettings,
 )
 from .spectrum import error_spectrum
-from .stages import Progress, StageTimer, identify, nominal_warnings, reporting
+from .stages import (
+    Progress,
+    StageTimer,
+    bootstrap_stage,
+    identify,
+    nominal_warnings,
+    reporting,
+)
 
 __all__ = [
     "ANALYSIS_BYTES_PER_FREQUENCY",
@@ -166,10 +173,7 @@ def quantify(
         structures = build_families(realizations, nominal)
     calibrated = None
     if unc.bootstrap:
-        label = f"bootstrap ({unc.bootstrap} redraws"
-        if unc.calibration == "double":
-            label += f", {unc.calibration_draws} of them redrawn {unc.inner_bootstrap} times"
-        with timer.stage(label + ") and calibrated families"):
+        with timer.stage(bootstrap_stage(unc)):
             calibrated = calibrate(data, nominal, structures, unc, executor, progress)
     with stage("bound", "nonparametric bound"):
         bound = design_bound(

@@ -270,6 +270,12 @@ def multichannel_record(
             "skipped": pts.skipped,
         },
         "bound": {"kind": "constant per channel", "value": jsonable(result.bound)},
+        "calibration": None
+        if result.bootstrap is None
+        else {
+            "bootstrap": result.bootstrap.to_dict(),
+            **{name: jsonable(cal) for name, cal in result.calibration.items()},
+        },
         "families": {
             name: (
                 fam.to_dict()

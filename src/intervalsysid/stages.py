@@ -20,9 +20,16 @@ from .data import IOData
 from .identify.nominal import NominalModel, fit_percent, identify_nominal
 from .resources import IDENTIFY_BYTES_PER_SAMPLE, check_run_memory
 from .results import IdentifyResult
-from .settings import IdentifySettings
+from .settings import IdentifySettings, UncertaintySettings
 
-__all__ = ["Progress", "StageTimer", "identify", "nominal_warnings", "reporting"]
+__all__ = [
+    "Progress",
+    "StageTimer",
+    "bootstrap_stage",
+    "identify",
+    "nominal_warnings",
+    "reporting",
+]
 
 
 Progress = Callable[[str, int, int], None]
@@ -117,6 +124,20 @@ def nominal_warnings(nominal: NominalModel) -> list[str]:
             "states are barely determined by the data; consider a lower --order"
         )
     return out
+
+
+def bootstrap_stage(unc: UncertaintySettings) -> str:
+    """The name of the bootstrap stage, with the double bootstrap's second level.
+
+    Examples
+    --------
+    >>> bootstrap_stage(UncertaintySettings(bootstrap=50, calibration="loo"))
+    'bootstrap (50 redraws) and calibrated families'
+    """
+    label = f"bootstrap ({unc.bootstrap} redraws"
+    if unc.calibration == "double":
+        label += f", {unc.calibration_draws} of them redrawn {unc.inner_bootstrap} times"
+    return label + ") and calibrated families"
 
 
 def reporting(

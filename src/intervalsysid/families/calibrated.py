@@ -157,9 +157,15 @@ def double_factor(
     level: float,
     den_scale: NDArray[np.float64],
     num_scale: NDArray[np.float64],
+    channels: int = 1,
 ) -> tuple[float, float]:
     """Double-bootstrap factor: the ``level`` quantile of how far ``p0`` lies, in units of
     each redrawn record's own bootstrap box (see :func:`calibrated_family`).
+
+    The box has its own principal axes for the denominator and for the numerator, or, with
+    ``channels > 1`` (a ``q x r`` model, ``channels = q r``), for each channel's numerator
+    (the numerator coefficients then fall into ``channels`` equal consecutive blocks, as in
+    :func:`~intervalsysid.families.matrix.matrix_calibrated_family`).
 
     Examples
     --------
@@ -173,6 +179,11 @@ def double_factor(
     """
     centres = np.atleast_2d(np.asarray(inner_of, dtype=float))
     m = int(order)
+    width = (centres.shape[1] - m) // int(channels)
+    blocks = [(slice(0, m), den_scale)] + [
+        (slice(m + e * width, m + (e + 1) * width), num_scale[e * width : (e + 1) * width])
+        for e in range(int(channels))
+    ]
     ratios = []
     for rows, c in zip(inner, centres, strict=True):
         rows = np.atleast_2d(rows)
@@ -181,7 +192,7 @@ def double_factor(
         dev = rows - c[None, :]
         x = p0 - c
         r = 0.0
-        for blk, scale in ((slice(0, m), den_scale), (slice(m, None), num_scale)):
+        for blk, scale in blocks:
             U, rms = _axes(dev[:, blk] / scale)
             r = max(r, _ratio(x[blk] / scale, U, rms))
         ratios.append(r)

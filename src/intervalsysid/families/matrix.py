@@ -283,6 +283,8 @@ def matrix_calibrated_family(
     den_scale: ArrayLike | None = None,
     num_scale: ArrayLike | None = None,
     name: str = "calibrated",
+    inner: list[NDArray[np.float64]] | None = None,
+    inner_of: ArrayLike | None = None,
 ) -> tuple[MIMOFamily, dict[str, Any]]:
     """The calibrated family of ``q x r`` bootstrap draws: per-channel principal axes.
 
@@ -296,11 +298,19 @@ def matrix_calibrated_family(
     draw in *every* block (:func:`~intervalsysid.families.calibrated.loo_factor`).  The
     nominal model is a member (the box is symmetric about it).
 
+    With ``inner`` (a double bootstrap: for draw ``j`` with parameters ``inner_of[j]``, the
+    parameters of its own redraws) ``k`` is instead the ``level`` quantile of the smallest
+    factor of each redrawn record's own box (the same blocks about ``inner_of[j]``) that
+    holds ``p0`` (:func:`~intervalsysid.families.calibrated.double_factor`), as for one
+    channel.
+
     Returns
     -------
     family : MIMOFamily
     calibration : dict
-        ``level``, ``factor``, ``draws``, ``loo_coverage``, ``method``, ``rule``.
+        ``level``, ``factor``, ``draws``, ``loo_coverage``, ``method``, ``rule``,
+        ``double_coverage`` (None without ``inner``): the keys of a single-channel
+        :class:`~intervalsysid.families.calibrated.Calibration`.
 
     Examples
     --------
@@ -312,7 +322,7 @@ def matrix_calibrated_family(
     >>> fam.shape, cal["method"], bool(cal["loo_coverage"] >= 0.9)
     ((2, 1), 'leave-one-out', True)
     """
-    from .calibrated import _STRUCTURAL, _axes, loo_factor
+    from .calibrated import _STRUCTURAL, _axes, _loo_ratios, double_factor, loo_factor
 
     lv = float(level)
     P = np.atleast_2d(np.asarray(parameters, dtype=float))
@@ -325,6 +335,10 @@ def matrix_calibrated_family(
     dn = dev[:, m:] / cn
     blocks = [dd] + [dn[:, e * n1 : (e + 1) * n1] for e in range(q * r)]
     k, loo = loo_factor(blocks, lv)
+    double_coverage = None
+    if inner is not None:
+        k, double_coverage = double_factor(inner, inner_of, p0v, m, lv, cd, cn, q * r)
+        loo = float(np.mean(_loo_ratios(blocks) <= k))
     axes, spreads = [], []
     for blk in blocks:
         U, rms = _axes(blk)
@@ -355,18 +369,25 @@ def matrix_calibrated_family(
         Ud,
         np.stack([-k * spreads[0], k * spreads[0]]),
     )
-    calibration = {
+    how = (
+        "the leave-one-out ratios (joint over all blocks)"
+        if inner is None
+        else f"the double-bootstrap ratios ({len(inner)} redraws, each redrawn again: how often "
+        "a redrawn record's own box holds p0, jointly over all blocks)"
+    )
+    calibration: dict[str, Any] = {
         "level": lv,
         "factor": float(k),
         "draws": int(P.shape[0]),
         "loo_coverage": float(loo),
-        "method": "leave-one-out",
+        "method": "leave-one-out" if inner is None else "double bootstrap",
         "rule": (
             "principal axes of the bootstrap deviations p* - p0, the denominator and every "
             "channel's numerator apart, bounds +-k times the RMS deviation along each axis, k "
-            f"the {100 * lv:g} % quantile of the leave-one-out ratios (joint over all blocks)"
+            f"the {100 * lv:g} % quantile of {how}"
         ),
     }
+    calibration["double_coverage"] = None if double_coverage is None else float(double_coverage)
     return fam, calibration
 
 

@@ -416,10 +416,11 @@ def bootstrap_nominal(
         inner_for=min(int(inner_for), B) if inner else 0,
         settings=settings,
     )
-    # Tasks: one per draw with a second level (heavy), the light ones in a few chunks.
+    # Tasks: one per draw with a second level (heavy), the light ones in chunks small
+    # enough that the workers finish together (8 per worker; a 2 x 28 draw takes 0.5 s).
     heavy = [range(b, b + 1) for b in range(state.inner_for)]
     n_jobs = max(1, min(int(jobs) if jobs else default_jobs(), B))
-    light = list(chunks(B - state.inner_for, 4 * n_jobs))
+    light = list(chunks(B - state.inner_for, 8 * n_jobs))
     tasks = heavy + [range(r.start + state.inner_for, r.stop + state.inner_for) for r in light]
     done = [0]
 

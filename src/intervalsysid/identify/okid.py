@@ -68,9 +68,10 @@ _BLOCK_ROWS = 1 << 16
 _RCOND = 1e-11
 
 #: Largest condition number of the (scaled) regression for which ``solver="gram"`` keeps
-#: its Cholesky factor: the normal equations then lose at most about ``1e-8`` relative,
-#: far below any spread a bootstrap measures.  Above it the QR is used.
-GRAM_CONDITION_LIMIT = 1e4
+#: its Cholesky factor: the normal equations then lose at most about ``eps * 1e10 = 2e-6``
+#: relative (measured: 1.4e-10 on the flexible structure's 2 x 28 record, condition
+#: 1.06e4), far below any spread a bootstrap measures.  Above it the QR is used.
+GRAM_CONDITION_LIMIT = 1e5
 
 #: Most unknowns per output the *default* observer order spends on memory beyond
 #: ``4 ceil(m / q)`` lags (see :func:`default_observer_order`).

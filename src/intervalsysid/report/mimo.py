@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from ..interval.mimo_analysis import widened
+from ..interval.mimo_analysis import channel_envelopes, widened
 from ..jsonutil import float_list, float_or_none
 from .figures import save_figure
 
@@ -384,15 +384,6 @@ class ChannelSummary:
         }
 
 
-def _spectrum_envelopes(family: MIMOFamily, frequency_hz: NDArray[np.float64]) -> list[list[Any]]:
-    from ..interval.envelope import frequency_envelope
-
-    q, r = family.shape
-    return [
-        [frequency_envelope(family.entry(i, j), frequency_hz) for j in range(r)] for i in range(q)
-    ]
-
-
 def channel_summary(
     result: MultichannelResult,
     channels: str | Iterable[Any] | None = None,
@@ -400,8 +391,10 @@ def channel_summary(
 ) -> ChannelSummary:
     """Per-channel width, coverage and error, and the mode-shape intervals, of a run.
 
-    The envelopes are evaluated exactly at the spectrum's valid frequencies (one SISO
-    envelope per channel, a few milliseconds each), so the coverage compares like with like.
+    The envelopes are evaluated exactly at the spectrum's valid frequencies
+    (:func:`~intervalsysid.interval.mimo_analysis.channel_envelopes`: every channel's exact
+    envelope, the shared denominator's value sets computed once), so the coverage compares
+    like with like.
 
     Examples
     --------
@@ -427,9 +420,9 @@ def channel_summary(
     coverage = np.full((q, r), np.nan)
     peak = np.full((q, r), np.nan)
     rel_err = np.full((q, r), np.nan)
-    envs: list[list[Any]] = []
+    envs: Any = ()
     if f.size:
-        envs = _spectrum_envelopes(fam, f)
+        envs = channel_envelopes(fam, f)
         peak = ge.max(axis=0)
         with np.errstate(divide="ignore", invalid="ignore"):
             rel_err = peak / g0.max(axis=0)
