@@ -85,11 +85,32 @@ def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None)
     ctx.default_map = {**(ctx.default_map or {}), **mapped}
 
 
+class _OrderType(click.ParamType):
+    """``--order``: a positive integer, or ``auto`` (the stabilisation diagram's suggestion)."""
+
+    name = "M|auto"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        if isinstance(value, str) and value.strip().lower() == "auto":
+            return "auto"
+        if isinstance(value, bool) or isinstance(value, float):
+            self.fail(f"{value!r} is not an order: give a positive integer or 'auto'", param, ctx)
+        try:
+            return int(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not an order: give a positive integer or 'auto'", param, ctx)
+
+
+_ORDER = _OrderType()
+
+
 def _param_kind(p: click.Parameter) -> Any:
     """The Python type a settings-file value of ``p`` must have (see ``settings_for_command``)."""
     if getattr(p, "is_flag", False):
         return bool
     t = p.type
+    if isinstance(t, _OrderType):
+        return None  # an integer or "auto": the option's own conversion checks it
     if isinstance(t, click.Choice):
         return tuple(t.choices)
     if isinstance(t, click.types.IntParamType):
@@ -134,13 +155,17 @@ def _jobs_option(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _settings_options(
-    *groups: type, defaults: dict[str, Any] | None = None, required: tuple[str, ...] = ()
+    *groups: type,
+    defaults: dict[str, Any] | None = None,
+    required: tuple[str, ...] = (),
+    auto_order: bool = False,
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """The click options (and argument) of settings classes, in field order.
 
     ``defaults`` overrides a field's default for this command (the demo's order 6);
     ``required`` names fields without a default here.  ``--auto-ranges``, a flag with no
-    field of its own (``ranges`` None means automatic), follows ``--ranges``.
+    field of its own (``ranges`` None means automatic), follows ``--ranges``.  With
+    ``auto_order``, ``--order`` also takes ``auto``.
     """
     decorators: list[Callable[[Callable[..., Any]], Callable[..., Any]]] = []
     for group in groups:
@@ -153,6 +178,8 @@ def _settings_options(
                 continue
             if isinstance(fld.type, tuple):
                 kind: Any = click.Choice(list(fld.type))
+            elif auto_order and fld.name == "order":
+                kind = _ORDER
             else:
                 kind = fld.type
             extra: dict[str, Any] = {}
@@ -332,8 +359,29 @@ def demo_modal_cmd(**kw: Any) -> None:
     say.timings(timer, kw["timings"])
 
 
+def _auto_order(kw: dict[str, Any], records: Sequence[Any], timer: Any, say: Any) -> Any:
+    """``--order auto``: the stabilisation diagram's suggestion replaces it in ``kw``; the
+    diagram's record (what ``result.json`` keeps under ``order_selection``), else None."""
+    if kw["order"] != "auto":
+        return None
+    from .identify.orders import stabilization_diagram
+    from .multichannel import concatenated_records
+
+    with timer.stage("order selection (stabilisation diagram)"):
+        diagram = stabilization_diagram(
+            concatenated_records(list(records)),
+            observer_order=kw.get("observer_order"),
+            hankel_rows=kw.get("hankel_rows"),
+            hankel_cols=kw.get("hankel_cols"),
+        )
+    kw["order"] = diagram.suggested_order
+    if not say.quiet:
+        say.console.print(f"order {diagram.suggested_order} (--order auto): {diagram.reason}")
+    return diagram.brief()
+
+
 @cli.command("identify")
-@_settings_options(DataSettings, IdentifySettings, required=("order",))
+@_settings_options(DataSettings, IdentifySettings, required=("order",), auto_order=True)
 @_out_options
 @_config_option
 @_common
@@ -343,9 +391,11 @@ def identify_cmd(**kw: Any) -> None:
     from .run_folder import RunSettings, write_run
 
     say, timer, folder = _start(kw, kw["data_file"])
-    settings = RunSettings(_identify_settings(kw), data=_data_settings(kw))
+    data_settings = _data_settings(kw)
     with timer.stage("load data"):
-        data = settings.data.load()  # type: ignore[union-attr]
+        data = data_settings.load()
+    selection = _auto_order(kw, [data], timer, say)
+    settings = RunSettings(_identify_settings(kw), data=data_settings, order_selection=selection)
     result = identify(data, settings.identify, timer)
     with timer.stage("write outputs"):
         write_run(folder, result, settings)
@@ -354,7 +404,9 @@ def identify_cmd(**kw: Any) -> None:
 
 
 @cli.command("run")
-@_settings_options(DataSettings, IdentifySettings, UncertaintySettings, required=("order",))
+@_settings_options(
+    DataSettings, IdentifySettings, UncertaintySettings, required=("order",), auto_order=True
+)
 @_jobs_option
 @_out_options
 @_config_option
@@ -366,11 +418,17 @@ def run_cmd(**kw: Any) -> None:
 
     say, timer, folder = _start(kw, kw["data_file"])
     unc = _uncertainty_settings(kw)
-    settings = RunSettings(
-        _identify_settings(kw), unc, data=_data_settings(kw), auto_ranges=kw["auto_ranges"]
-    )
+    data_settings = _data_settings(kw)
     with timer.stage("load data"):
-        records = settings.data.load_all()  # type: ignore[union-attr]
+        records = data_settings.load_all()
+    selection = _auto_order(kw, records, timer, say)
+    settings = RunSettings(
+        _identify_settings(kw),
+        unc,
+        data=data_settings,
+        auto_ranges=kw["auto_ranges"],
+        order_selection=selection,
+    )
     with say.bars() as bars:
         if len(records) > 1:
             from .multichannel import quantify_multichannel
@@ -384,6 +442,49 @@ def run_cmd(**kw: Any) -> None:
             bars.start("figures", figure_count(result))
             write_run(folder, result, settings, progress=bars.figure, jobs=kw["jobs"])
     say.summary(result.identified, kw["out"], quantified=result)
+    say.timings(timer, kw["timings"])
+
+
+@cli.command("orders")
+@_settings_options(DataSettings)
+@click.option(
+    "--orders",
+    "orders_text",
+    default=None,
+    metavar="LO:HI[:STEP]",
+    help="Model orders to realise (default 2:30, every even order, as the record allows).",
+)
+@click.option("--observer-order", type=int, default=None, help="OKID observer order p.")
+@click.option("--hankel-rows", type=int, default=None, help="ERA block rows.")
+@click.option("--hankel-cols", type=int, default=None, help="ERA block columns.")
+@_out_options
+@_common
+def orders_cmd(**kw: Any) -> None:
+    """Stabilisation diagram: the modes of every order, and a suggested order.
+
+    Writes DIR/orders.json and DIR/stabilization.png/.svg; `run --order auto` uses the
+    suggestion.
+    """
+    from .identify.orders import parse_orders, stabilization_diagram
+    from .multichannel import concatenated_records
+    from .run_folder import write_orders
+
+    say, timer, folder = _start(kw, kw["data_file"])
+    data_settings = _data_settings(kw)
+    with timer.stage("load data"):
+        records = data_settings.load_all()
+    with timer.stage("stabilisation diagram"):
+        diagram = stabilization_diagram(
+            concatenated_records(list(records)),
+            None if kw["orders_text"] is None else parse_orders(kw["orders_text"]),
+            observer_order=kw["observer_order"],
+            hankel_rows=kw["hankel_rows"],
+            hankel_cols=kw["hankel_cols"],
+        )
+    with timer.stage("write outputs"):
+        write_orders(folder, diagram, data_settings)
+    if not say.quiet:
+        say.orders(diagram, kw["out"])
     say.timings(timer, kw["timings"])
 
 
@@ -504,6 +605,25 @@ class _Say:
     def stage(self, name: str) -> None:
         if not self.quiet:
             self.console.print(f"[dim]-[/dim] {_plain(name)}")
+
+    def orders(self, diagram: Any, out: Path) -> None:
+        from rich.table import Table
+
+        unit = diagram.frequency_unit
+        table = Table(title="Stable columns", title_justify="left")
+        for col in (f"frequency {unit}", "damping %", "stable in orders", "first"):
+            table.add_column(col, justify="right")
+        for c in diagram.columns:
+            table.add_row(
+                f"{c['frequency_hz']:.4g}",
+                f"{100 * c['damping_ratio']:.3f}",
+                f"{len(c['stable_in'])} of {len(diagram.orders)}",
+                str(c["first_order"]),
+            )
+        self.console.print(table)
+        self.console.print(f"Suggested order: [bold]{diagram.suggested_order}[/bold]")
+        self.console.print(_plain(diagram.reason))
+        self.console.print(f"Wrote {_plain(str(out / 'orders.json'))}")
 
     def _multichannel(self, q: Any) -> None:
         c = self.console

@@ -170,7 +170,15 @@ class MultichannelResult:
         return f"<MultichannelResult: {self.summary().splitlines()[0]}>"
 
 
-def _concatenated(records: list[IOData]) -> IOData:
+def concatenated_records(records: list[IOData]) -> IOData:
+    """The records one after the other (what the nominal model is identified from); one
+    record as it is.
+
+    Raises
+    ------
+    InputError
+        Records of different channels or sampling.
+    """
     if len(records) == 1:
         return records[0]
     first = records[0]
@@ -361,7 +369,7 @@ def quantify_multichannel(
     stage = reporting(timer, progress)
     first = records[0]
     with stage("identification"):
-        identified = identify(_concatenated(records), ident, timer)
+        identified = identify(concatenated_records(records), ident, timer)
     nominal = identified.nominal
     q, r = first.outputs, first.inputs
     with stage("error spectrum", "model-error spectrum (q x r)"):

@@ -38,6 +38,7 @@ from .settings import (
 
 if TYPE_CHECKING:
     from .examples.demo import DemoRun
+    from .identify.orders import StabilizationDiagram
     from .interval import Controller, FamilyAnalysis
 
 __all__ = [
@@ -46,6 +47,7 @@ __all__ = [
     "printable",
     "settings_used",
     "write_analysis",
+    "write_orders",
     "write_run",
 ]
 
@@ -66,6 +68,10 @@ class RunSettings:
     auto_ranges : bool
         Whether ``--auto-ranges`` was given (recorded as given; the ranges are chosen
         around the modes whenever ``uncertainty.ranges`` is None).
+    order_selection : dict, optional
+        With ``--order auto``: how the order was chosen (``StabilizationDiagram.brief()``),
+        recorded as ``order_selection`` in ``result.json``; the order itself is
+        ``identify.order``, so ``settings.toml`` repeats the run with it.
     """
 
     identify: IdentifySettings
@@ -73,6 +79,7 @@ class RunSettings:
     data: DataSettings | None = None
     benchmark: BenchmarkSettings | None = None
     auto_ranges: bool = False
+    order_selection: Mapping[str, Any] | None = None
 
     @property
     def command(self) -> str:
@@ -228,6 +235,8 @@ def _write(
     extra: dict[str, Any] = {}
     if benchmark is not None:
         extra["benchmark"] = benchmark.benchmark
+    if settings.order_selection is not None:
+        extra["order_selection"] = dict(settings.order_selection)
     extra["provenance"] = provenance_record(
         None if data_path is None else {"data_path": str(Path(data_path).resolve())}
     )
@@ -395,6 +404,54 @@ def write_analysis(
         for name, res in results.items():
             for fig_name, fig in analysis_figures(res, printable(name)).items():
                 save_figure(fig, tmp / f"{stems[name]}{fig_name}")
+    return folder.path
+
+
+def write_orders(
+    folder: str | os.PathLike[str] | OutputFolder,
+    diagram: StabilizationDiagram,
+    data: DataSettings,
+    force: bool = False,
+) -> Path:
+    """Write what ``orders`` writes: ``orders.json`` and the figure ``stabilization``.
+
+    ``orders.json`` holds the schema, the data settings, the diagram
+    (:meth:`~intervalsysid.identify.orders.StabilizationDiagram.to_dict`) and the provenance.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from intervalsysid.examples import minimast
+    >>> from intervalsysid.identify.orders import stabilization_diagram
+    >>> dg = stabilization_diagram(minimast.generate(seed=0).data, range(2, 11, 2))
+    >>> out = write_orders(pathlib.Path(tempfile.mkdtemp()) / "o", dg, DataSettings("d.csv"))
+    >>> sorted(p.name for p in out.iterdir())
+    ['.intervalsysid', 'orders.json', 'stabilization.png', 'stabilization.svg']
+    """
+    inputs = [] if data.path is None else [data.path, *data.records]
+    if not isinstance(folder, OutputFolder):
+        with claim_output_dir(folder, force, inputs) as claimed:
+            return write_orders(claimed, diagram, data)
+    from .record import provenance_record
+    from .report.figures import save_figure
+    from .report.orders import stabilization_figure
+
+    used = {
+        f.param: list(v) if isinstance(v := getattr(data, f.name), tuple) else v
+        for f in cli_fields(DataSettings)
+        if f.name not in ("path", "records")
+    }
+    record: dict[str, Any] = {
+        "schema": "intervalsysid.orders/1",
+        "data": used,
+        **diagram.to_dict(),
+        "provenance": provenance_record(
+            None if data.path is None else {"data_path": str(Path(data.path).resolve())}
+        ),
+    }
+    with folder.writing("orders") as tmp:
+        write_json(tmp / "orders.json", record)
+        save_figure(stabilization_figure(diagram), tmp / "stabilization")
     return folder.path
 
 

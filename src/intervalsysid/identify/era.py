@@ -17,7 +17,7 @@ three quality indicators users of ERA expect: EMAC, MPC and the modal singular v
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +27,15 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..interval.poles import continuous_pole, damping_ratio, natural_frequency
 
-__all__ = ["MAX_HANKEL_SIZE", "ERAResult", "Mode", "default_hankel_shape", "era", "modal_table"]
+__all__ = [
+    "MAX_HANKEL_SIZE",
+    "ERAResult",
+    "Mode",
+    "default_hankel_shape",
+    "era",
+    "era_orders",
+    "modal_table",
+]
 
 # Singular values below this fraction of the largest are rounding, not states.
 _RANK_TOLERANCE = 1e-13
@@ -134,15 +142,42 @@ def era(
     >>> round(float(res.A[0, 0]), 12)
     0.5
     """
+    return era_orders(markov, [order], rows, cols, observer_order)[0]
+
+
+def era_orders(
+    markov: ArrayLike,
+    orders: Sequence[int],
+    rows: int | None = None,
+    cols: int | None = None,
+    observer_order: int = 0,
+    clip: bool = False,
+) -> list[ERAResult]:
+    """Realisations of several orders from one Hankel matrix and one SVD (in ``orders``' order).
+
+    What a stabilisation diagram needs: the realisation of order ``m`` is the leading ``m``
+    singular triplets of the same ``H(0)``, so the orders cost one SVD.  The default shape
+    is :func:`default_hankel_shape` of the largest order.  With ``clip``, orders above the
+    number of singular values above rounding level are left out instead of refused.
+
+    Examples
+    --------
+    >>> Y = np.array([0.0] + [0.5 ** (k - 1) for k in range(1, 50)])[:, None, None]
+    >>> [r.order for r in era_orders(Y, [1, 2], rows=20, cols=20)]
+    [1, 2]
+    """
     Y = np.asarray(markov, dtype=float)
     _, q, r = Y.shape
-    m = _check_order(order)
-    d_rows, d_cols = default_hankel_shape(m, q, r, observer_order)
+    ms = [_check_order(m) for m in orders]
+    if not ms:
+        raise InputError("no model order given: pass at least one order")
+    top = max(ms)
+    d_rows, d_cols = default_hankel_shape(top, q, r, observer_order)
     rows = d_rows if rows is None else int(rows)
     cols = d_cols if cols is None else int(cols)
-    if rows * q < m or cols * r < m:
+    if rows * q < top or cols * r < top:
         raise InputError(
-            f"order {m} needs a Hankel matrix of at least {m} rows and columns, but "
+            f"order {top} needs a Hankel matrix of at least {top} rows and columns, but "
             f"{rows} x {cols} blocks give {rows * q} x {cols * r}: enlarge the Hankel matrix"
         )
     if Y.shape[0] < rows + cols + 1:
@@ -156,28 +191,37 @@ def era(
             "check that the right input and output channels are chosen"
         )
     supported = int(np.sum(s > _RANK_TOLERANCE * s[0]))
-    if m > supported:
+    if clip and any(m <= supported for m in ms):
+        ms = [m for m in ms if m <= supported]
+        top = max(ms)
+    if top > supported:
         raise InputError(
-            f"order {m} is above what the data support: only {supported} Hankel singular "
+            f"order {top} is above what the data support: only {supported} Hankel singular "
             f"values exceed rounding level (s_{supported + 1}/s_1 = "
             f"{s[supported] / s[0]:.1e}); lower --order to at most {supported}"
         )
-    sq = np.sqrt(s[:m])
-    Um = left(m)
-    P = Um * sq
-    Qc = sq[:, None] * Vt[:m]
-    A = (Um.T @ H1 @ Vt[:m].T) / np.outer(sq, sq)
-    return ERAResult(
-        A=A,
-        B=Qc[:, :r].copy(),
-        C=P[:q].copy(),
-        D=Y[0].copy(),
-        hankel_singular_values=s,
-        rows=rows,
-        cols=cols,
-        observability=P,
-        controllability=Qc,
-    )
+    U_top = left(top)
+    out = []
+    for m in ms:
+        sq = np.sqrt(s[:m])
+        Um = U_top[:, :m]
+        P = Um * sq
+        Qc = sq[:, None] * Vt[:m]
+        A = (Um.T @ H1 @ Vt[:m].T) / np.outer(sq, sq)
+        out.append(
+            ERAResult(
+                A=A,
+                B=Qc[:, :r].copy(),
+                C=P[:q].copy(),
+                D=Y[0].copy(),
+                hankel_singular_values=s,
+                rows=rows,
+                cols=cols,
+                observability=P,
+                controllability=Qc,
+            )
+        )
+    return out
 
 
 def _hankel_svd(
