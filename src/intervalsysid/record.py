@@ -191,6 +191,7 @@ def identify_record(
         "data": data_record(result.data),
         "nominal": nominal_record(result.nominal),
         "fit_percent": jsonable(result.fit_percent),
+        "fit_percent_cross_validated": jsonable(result.cross_validated_fit),
         "warnings": list(result.warnings),
     }
     if extra:
@@ -241,6 +242,7 @@ def multichannel_record(
         "channels": {"inputs": list(spec.input_names), "outputs": list(spec.output_names)},
         "nominal": nominal_record(ident.nominal),
         "fit_percent": jsonable(ident.fit_percent),
+        "fit_percent_cross_validated": jsonable(ident.cross_validated_fit),
         "error_spectrum": {
             "estimator": spec.estimator,
             "records": spec.records,

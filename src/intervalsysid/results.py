@@ -39,6 +39,7 @@ class IdentifyResult:
     nominal: NominalModel
     fit_percent: np.ndarray
     warnings: list[str]
+    cross_validated_fit: np.ndarray | None = None
 
     def summary(self) -> str:
         """The nominal model, its simulation fit and warnings."""
@@ -47,6 +48,12 @@ class IdentifyResult:
             for name, f in zip(self.data.output_names, self.fit_percent, strict=True)
         )
         lines = [self.nominal.summary(), f"simulation fit: {fits}"]
+        if self.cross_validated_fit is not None:
+            cv = ", ".join(
+                f"{name} {f:.2f} %"
+                for name, f in zip(self.data.output_names, self.cross_validated_fit, strict=True)
+            )
+            lines.append(f"cross-validated fit: {cv}")
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 

@@ -10,14 +10,21 @@ from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .data import IOData
-from .identify.nominal import NominalModel, fit_percent, identify_nominal
+from .errors import InputError
+from .identify.nominal import (
+    NominalModel,
+    fit_percent,
+    identify_nominal,
+    validation_fit_percent,
+)
 from .resources import IDENTIFY_BYTES_PER_SAMPLE, check_run_memory
 from .results import IdentifyResult
 from .settings import IdentifySettings, UncertaintySettings
@@ -83,13 +90,127 @@ def identify(
         )
     with timer.stage("simulation fit"):
         fit = fit_percent(nominal, data)
+    with timer.stage("cross-validated fit"):
+        cv, cv_note = cross_validated_fit(data, settings, nominal)
+    warnings = nominal_warnings(nominal) + fit_warnings(data.output_names, fit, cv)
+    if cv_note:
+        warnings.append(cv_note)
     return IdentifyResult(
         data=data,
         settings=settings,
         nominal=nominal,
         fit_percent=fit,
-        warnings=nominal_warnings(nominal),
+        warnings=warnings,
+        cross_validated_fit=cv,
     )
+
+
+HOLDOUT_FRACTION = 0.7
+"""The cross-validated fit identifies on this first share of the record, validates on the rest."""
+
+FIT_WARNING_PERCENT = 50.0
+"""A fit (whole record or cross-validated) below this is warned about: the model then
+explains less than half of the output's variation about its mean."""
+
+OVERFIT_POINTS = 20.0
+"""A cross-validated fit this many points below the whole record's is warned about."""
+
+
+def cross_validated_fit(
+    data: IOData, settings: IdentifySettings, nominal: NominalModel
+) -> tuple[NDArray[np.float64] | None, str | None]:
+    """Fit per output of a model identified on the first :data:`HOLDOUT_FRACTION` of the
+    record and validated on the rest (initial state fitted there), with the nominal model's
+    order and numerator degree; ``(None, why)`` when the first part is too short.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> data = minimast.generate(seed=0).data
+    >>> res = identify(data, IdentifySettings(order=6, num_degree=5))
+    >>> cv, note = cross_validated_fit(data, res.settings, res.nominal)
+    >>> bool(cv[0] > 90), note
+    (True, None)
+    """
+    n_est = int(HOLDOUT_FRACTION * data.samples)
+
+    def part(rows: slice) -> IOData:
+        return IOData(
+            u=data.u[rows],
+            y=data.y[rows],
+            dt=data.dt,
+            input_names=data.input_names,
+            output_names=data.output_names,
+            source=data.source,
+        )
+
+    try:
+        model = identify_nominal(
+            part(slice(0, n_est)),
+            nominal.order,
+            num_degree=nominal.num_degree,
+            observer_order=settings.observer_order,
+            hankel_rows=settings.hankel_rows,
+            hankel_cols=settings.hankel_cols,
+        )
+    except InputError as exc:
+        return None, (
+            f"no cross-validated fit: the first {100 * HOLDOUT_FRACTION:.0f} % of the record "
+            f"({n_est} samples) does not identify order {nominal.order} ({exc})"
+        )
+    return validation_fit_percent(model, part(slice(n_est, data.samples))), None
+
+
+def fit_warnings(
+    outputs: Sequence[str], fit: NDArray[np.float64], cv: NDArray[np.float64] | None
+) -> list[str]:
+    """Warnings for fits below :data:`FIT_WARNING_PERCENT` (or negative), and for a
+    cross-validated fit far below the whole record's (:data:`OVERFIT_POINTS`).
+
+    Examples
+    --------
+    >>> fit_warnings(["y"], np.array([95.0]), np.array([93.0]))
+    []
+    >>> fit_warnings(["y"], np.array([-42.0]), None)[0][:60]
+    'the nominal model fits y at -42.0 % (whole record): worse tha'
+    """
+    out: list[str] = []
+    advice = (
+        "the families built on it inherit that: check the order (intervalsysid orders), the "
+        "channels and the input's energy, or use a longer record"
+    )
+
+    def listed(values: NDArray[np.float64], mask: NDArray[np.bool_]) -> str:
+        shown = [
+            f"{name} at {v:.1f} %" for name, v, m in zip(outputs, values, mask, strict=True) if m
+        ]
+        return ", ".join(shown[:6]) + (f" and {len(shown) - 6} more" if len(shown) > 6 else "")
+
+    f = np.asarray(fit, dtype=float)
+    low = ~(f >= FIT_WARNING_PERCENT)
+    if np.any(low):
+        worse = " worse than the output's own mean," if np.any(~(f[low] >= 0)) else ""
+        out.append(
+            f"the nominal model fits {listed(f, low)} (whole record):{worse} below the "
+            f"{FIT_WARNING_PERCENT:.0f} % this tool warns at; {advice}"
+        )
+    if cv is not None:
+        c = np.asarray(cv, dtype=float)
+        bad = ~(c >= FIT_WARNING_PERCENT) & ~low
+        over = (f - c > OVERFIT_POINTS) & ~bad & ~low
+        held = f"identified on the first {100 * HOLDOUT_FRACTION:.0f} %, validated on the rest"
+        if np.any(bad):
+            out.append(
+                f"the cross-validated fit ({held}) is {listed(c, bad)}: below the "
+                f"{FIT_WARNING_PERCENT:.0f} % this tool warns at; {advice}"
+            )
+        if np.any(over):
+            out.append(
+                f"the cross-validated fit ({held}) is {listed(c, over)}, more than "
+                f"{OVERFIT_POINTS:.0f} points below the whole record's: the order may fit "
+                "the noise; try a lower --order (intervalsysid orders)"
+            )
+    return out
 
 
 def nominal_warnings(nominal: NominalModel) -> list[str]:

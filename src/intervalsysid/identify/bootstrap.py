@@ -31,8 +31,7 @@ from threadpoolctl import threadpool_limits
 from ..data import IOData
 from ..errors import InputError
 from ..parallel import chunks, default_jobs, process_pool, worker_state
-from ..simulate import free_response, simulate
-from .nominal import NominalModel, identify_nominal
+from .nominal import NominalModel, identify_nominal, response_with_initial_state
 
 __all__ = [
     "MAX_DRAWS",
@@ -296,37 +295,17 @@ def draw_range(st: DrawState | None, draws: range) -> list[DrawResult]:
 
 
 def _response_with_initial_state(nominal: NominalModel, data: IOData) -> NDArray[np.float64]:
-    """The nominal response to ``u`` from the least-squares initial state.
-
-    A record rarely starts at rest: from a zero state the nominal response misses the
-    initial transient, which then sits in ``y_e`` and, spread over the whole record by a
-    surrogate, inflates every redraw's noise (25 times the true spread of the estimates on
-    a Mini-Mast record started in steady state).  The free responses ``C A^k e_i`` of the
-    unit initial states are the regressors of the initial state.  Shape ``(N,)`` for one
-    output; ``(N, q)`` for several, each channel weighted by its RMS in the fit (as the
-    output-error fit of ``B`` and ``D`` is).
-    """
-    # An unstable model overflows over a long record: checked just below, not warned about.
-    with np.errstate(over="ignore", invalid="ignore"):
-        forced = simulate(nominal.A, nominal.B, nominal.C, nominal.D, data.u)
-        free = free_response(nominal.A, nominal.C, data.samples)  # (N, q, n)
-    if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
+    """:func:`~intervalsysid.identify.nominal.response_with_initial_state`, refused when the
+    model's response overflows (no redraw can be made around it)."""
+    yhat = response_with_initial_state(nominal, data)
+    if yhat is None:
         radius = float(np.max(np.abs(nominal.poles)))
         raise InputError(
             f"the model is unstable (pole radius {radius:.4g}) and its response overflows "
             f"over {data.samples} samples, so no redraw can be made around it: lower "
             "--order, use a shorter record, or leave the calibrated family out (--bootstrap 0)"
         )
-    if data.outputs == 1:
-        x0, *_ = np.linalg.lstsq(free[:, 0, :], data.y[:, 0] - forced[:, 0], rcond=None)
-        return forced[:, 0] + free[:, 0, :] @ x0
-    w = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
-    x0, *_ = np.linalg.lstsq(
-        (free * w[None, :, None]).reshape(-1, nominal.order),
-        ((data.y - forced) * w).reshape(-1),
-        rcond=None,
-    )
-    return forced + free @ x0
+    return yhat
 
 
 def bootstrap_nominal(

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ..data import IOData
 from ..errors import InputError
-from ..simulate import simulate
+from ..simulate import free_response, simulate
 from ..transfer import params_from_tf, ss_to_tf
 from .era import MAX_HANKEL_SIZE, Mode, default_hankel_shape, era, modal_table
 from .okid import OKIDResult, default_observer_order, okid, system_markov
@@ -28,6 +28,8 @@ __all__ = [
     "NominalModel",
     "fit_percent",
     "identify_nominal",
+    "response_with_initial_state",
+    "validation_fit_percent",
 ]
 
 MAX_ORDER = 100
@@ -353,6 +355,70 @@ def fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:
         yhat = simulate(model.A, model.B, model.C, model.D, data.u)
         err = np.linalg.norm(data.y - yhat, axis=0)
         err = np.where(np.isfinite(err), err, np.inf)
+        spread = np.linalg.norm(data.y - data.y.mean(axis=0), axis=0)
+        fit = 100.0 * (1.0 - err / spread)
+    return np.where(spread > 0, fit, np.nan)
+
+
+def response_with_initial_state(model: NominalModel, data: IOData) -> NDArray[np.float64] | None:
+    """The model's response to ``u`` from the least-squares initial state (None on overflow).
+
+    A record rarely starts at rest: from a zero state the response misses the initial
+    transient, which then sits in the residual (in a bootstrap's surrogate, spread over the
+    whole record, it inflates every redraw's noise 25 times on a Mini-Mast record started in
+    steady state; in a validation it penalises the model for a state it could not know).
+    The free responses ``C A^k e_i`` of the unit initial states are the regressors of the
+    initial state.  Shape ``(N,)`` for one output; ``(N, q)`` for several, each channel
+    weighted by its RMS in the fit (as the output-error fit of ``B`` and ``D`` is).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> rec = minimast.generate(seed=0, process_noise_std=0, measurement_noise_std=0)
+    >>> model = identify_nominal(rec.data, 6, num_degree=5)
+    >>> yhat = response_with_initial_state(model, rec.data)
+    >>> bool(np.max(np.abs(yhat - rec.data.y[:, 0])) < 1e-8 * np.max(np.abs(rec.data.y)))
+    True
+    """
+    # An unstable model overflows over a long record: the caller says what that means.
+    with np.errstate(over="ignore", invalid="ignore"):
+        forced = simulate(model.A, model.B, model.C, model.D, data.u)
+        free = free_response(model.A, model.C, data.samples)  # (N, q, n)
+    if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
+        return None
+    if data.outputs == 1:
+        x0, *_ = np.linalg.lstsq(free[:, 0, :], data.y[:, 0] - forced[:, 0], rcond=None)
+        return forced[:, 0] + free[:, 0, :] @ x0
+    w = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
+    x0, *_ = np.linalg.lstsq(
+        (free * w[None, :, None]).reshape(-1, model.order),
+        ((data.y - forced) * w).reshape(-1),
+        rcond=None,
+    )
+    return forced + free @ x0
+
+
+def validation_fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:
+    """Fit per output on a record the model was not identified from (``-inf`` if it diverges).
+
+    ``100 (1 - |y - yhat| / |y - mean(y)|)`` with ``yhat`` the response from the initial
+    state that fits this record best (:func:`response_with_initial_state`), as a held-out
+    validation is scored in the field (MATLAB's ``compare``).
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> rec = minimast.generate(seed=0, process_noise_std=0, measurement_noise_std=0)
+    >>> model = identify_nominal(rec.data, 6, num_degree=5)
+    >>> bool(validation_fit_percent(model, rec.data)[0] > 99.999)
+    True
+    """
+    yhat = response_with_initial_state(model, data)
+    if yhat is None:
+        return np.full(data.outputs, -np.inf)
+    yhat = yhat.reshape(data.samples, data.outputs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        err = np.linalg.norm(data.y - yhat, axis=0)
         spread = np.linalg.norm(data.y - data.y.mean(axis=0), axis=0)
         fit = 100.0 * (1.0 - err / spread)
     return np.where(spread > 0, fit, np.nan)
