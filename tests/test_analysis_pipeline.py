@@ -123,3 +123,23 @@ def test_analyze_command(run_cli, tmp_path):
     rec = json.loads((tmp_path / "b" / "analysis.json").read_text())
     assert rec["controller"]["numerator"] == [1e3]
     assert isinstance(rec["stability"]["robustly_stable"], bool)
+
+
+def test_a_family_that_is_not_robustly_stable_says_why_and_what_to_do():
+    # The DaISy robot arm at order 6 (dt = 1): every family reaches the unit circle.
+    from intervalsysid.data import load_data
+    from intervalsysid.examples import robot_arm_path
+    from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
+
+    data = load_data(robot_arm_path(), inputs="robot_arm_dat:1", outputs="robot_arm_dat:2", dt=1)
+    res = quantify(data, IdentifySettings(6), UncertaintySettings(bootstrap=0))
+    said = [w for w in res.warnings if "is not robustly stable" in w]
+    assert len(said) == 4
+    s2 = next(w for w in said if w.startswith("discrete_structure2"))
+    assert "reaches the unit circle first" in s2 and "cycles/sample" in s2
+    assert "moved there mostly by coordinate" in s2 and "narrow the ranges" in s2
+    assert "its box would have to shrink to" in s2
+    ex = res.analysis["discrete_structure2"].stability.explanation
+    assert ex["mode"]["frequency_hz"] == pytest.approx(0.3386, abs=1e-3)
+    s1 = next(w for w in said if w.startswith("discrete_structure1"))
+    assert "structure 2 or the calibrated family" in s1

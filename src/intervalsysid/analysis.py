@@ -17,13 +17,20 @@ import numpy as np
 
 from .errors import InputError
 from .interval import AffineFamily, FamilyAnalysis, analyze_family
+from .units import frequency_unit
 
 if TYPE_CHECKING:
     from .families.bound import NonparametricBound
     from .results import QuantifyResult
     from .spectrum import ErrorSpectrum
 
-__all__ = ["RunAnalysis", "analyze", "combined_envelope_check", "true_response_check"]
+__all__ = [
+    "RunAnalysis",
+    "analyze",
+    "combined_envelope_check",
+    "not_robust_warning",
+    "true_response_check",
+]
 
 
 @dataclass(frozen=True, repr=False)
@@ -43,18 +50,15 @@ class RunAnalysis:
     analyses: dict[str, FamilyAnalysis]
     skipped: dict[str, str] = field(default_factory=dict)
     envelope_check: dict[str, dict[str, Any]] = field(default_factory=dict)
+    frequency_unit: str = "Hz"
 
     @property
     def warnings(self) -> list[str]:
-        """Families not analysed, then families that are not robustly stable."""
+        """Families not analysed, then families that are not robustly stable (and why)."""
         out = [f"{name} was not analysed: {reason}" for name, reason in self.skipped.items()]
         for name, an in self.analyses.items():
-            st = an.stability
-            if not st.robustly_stable:
-                out.append(
-                    f"{name} is not robustly stable: it contains unstable members (stability "
-                    f"margin {st.margin:.3g}); see analysis.{name}.stability"
-                )
+            if not an.stability.robustly_stable:
+                out.append(not_robust_warning(name, an.stability, self.frequency_unit))
         return out
 
     def summary(self) -> str:
@@ -71,6 +75,68 @@ class RunAnalysis:
 
     def __repr__(self) -> str:
         return f"<RunAnalysis: {self.summary().splitlines()[0]}>"
+
+
+def not_robust_warning(name: str, stability: Any, unit: str = "Hz") -> str:
+    """Why family ``name`` is not robustly stable, and what to do, in one sentence.
+
+    From ``stability.explanation``
+    (:func:`~intervalsysid.interval.stability.robust.instability_explanation`): the box
+    scaling at which it first reaches the boundary (the margin), the mode that gets there
+    and the box coordinates that take it there, then advice for the kind of family.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval import AffineFamily, family_stability
+    >>> fam = AffineFamily.from_dict({"domain": "z", "dt": 0.1, "numerator": [1.0],
+    ...     "denominator": {"nominal": [1.0, 0.0, 0.81], "basis": [[0, 1, 0], [0, 0, 1]],
+    ...                     "lower": [-0.1, -0.5], "upper": [0.1, 0.5]}})
+    >>> print(not_robust_warning("discrete_structure2", family_stability(fam))[:94])
+    discrete_structure2 is not robustly stable (stability margin 0.38: its box would have to shrink
+    """
+    ex = getattr(stability, "explanation", None) or {}
+    rho = stability.margin
+    head = (
+        f"{name} is not robustly stable (stability margin {rho:.3g}: its box would have to "
+        f"shrink to {rho:.3g} of its size for every member to be stable)"
+    )
+    reason = ex.get("reason")
+    dirs = ex.get("directions") or []
+    moved = (
+        ", moved there mostly by coordinate "
+        + " and ".join(f"{d['coordinate']} ({100 * d['share']:.0f} %)" for d in dirs[:2])
+        if dirs
+        else ""
+    )
+    if reason == "nominal":
+        where = "the nominal model itself is not stable"
+    elif ex.get("mode") is not None:
+        mode = ex["mode"]
+        boundary = "the imaginary axis" if ex["boundary_point"][0] == 0.0 else "the unit circle"
+        where = (
+            f"a pole of the mode at {mode['frequency_hz']:.4g} {unit} (damping "
+            f"{100 * mode['damping_ratio']:.2g} %) reaches {boundary} first{moved}"
+        )
+    else:
+        where = f"a coefficient of the denominator reaches zero first{moved}"
+    if "calibrated" in name:
+        advice = (
+            "the bootstrap spreads that mode across the stability boundary, so the record "
+            "determines it poorly: excite it more or record longer, or leave it out with a "
+            "lower --order (intervalsysid orders)"
+        )
+    elif "structure1" in name:
+        advice = (
+            "a box of independent coefficients lets a lightly damped mode leave the stable "
+            "region at small widths: structure 2 or the calibrated family describe the same "
+            "data along the directions they move"
+        )
+    else:
+        advice = (
+            "narrow the ranges around that mode (--ranges, or a higher --level) so that fewer "
+            "points widen the box, use the calibrated family, or a lower --order"
+        )
+    return f"{head}: {where}; {advice} (analysis.{name}.stability.explanation)"
 
 
 def analyze(
@@ -118,7 +184,8 @@ def analyze(
             for name, an in analyses.items()
             if an.family.domain == "z"
         }
-    return RunAnalysis(analyses, skipped, check)
+    unit = frequency_unit(None if spectrum is None else spectrum.dt)
+    return RunAnalysis(analyses, skipped, check, unit)
 
 
 def combined_envelope_check(

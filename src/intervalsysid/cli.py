@@ -644,17 +644,25 @@ class _Say:
         nom = result.nominal
         data = result.data
         c = self.console
+        from .units import frequency_unit
+
+        unit = frequency_unit(data.dt)
+        timebase = (
+            "no time base (dt = 1: frequencies in cycles/sample)"
+            if unit != "Hz"
+            else f"dt = {data.dt:g} s"
+        )
         c.print(
             f"\n[bold]Nominal model[/bold]: order {nom.order}, numerator degree "
             f"{nom.num_degree}, {data.inputs} input(s) x {data.outputs} output(s), "
-            f"{data.samples} samples at dt = {data.dt:g} s"
+            f"{data.samples} samples, {timebase}"
         )
         c.print(
             f"OKID observer order {nom.observer_order}, ERA Hankel "
             f"{nom.hankel_rows} x {nom.hankel_cols} blocks"
         )
         table = Table(title="Identified modes", title_justify="left")
-        for col in ("#", "frequency Hz", "damping %", "|z|", "EMAC", "MSV"):
+        for col in ("#", f"frequency {unit}", "damping %", "|z|", "EMAC", "MSV"):
             table.add_column(col, justify="right")
         for i, md in enumerate(nom.modes, 1):
             table.add_row(
@@ -671,6 +679,12 @@ class _Say:
             for name, f in zip(data.output_names, result.fit_percent, strict=True)
         )
         c.print(f"Simulation fit: {fits}")
+        if getattr(result, "cross_validated_fit", None) is not None:
+            cv = ", ".join(
+                f"{_plain(name)} {f:.2f} %"
+                for name, f in zip(data.output_names, result.cross_validated_fit, strict=True)
+            )
+            c.print(f"Cross-validated fit (first 70 % identifies, last 30 % validates): {cv}")
         warnings = result.warnings
         if quantified is not None:
             self._uncertainty(quantified, benchmark)

@@ -42,6 +42,7 @@ from .selection import Selection, choose_frequencies, default_level
 from .settings import IdentifySettings, UncertaintySettings
 from .spectrum import ErrorSpectrum, MatrixErrorSpectrum, matrix_error_spectrum
 from .stages import StageTimer, bootstrap_stage, identify, reporting
+from .units import frequency_unit
 
 __all__ = [
     "MatrixPointRealizations",
@@ -488,6 +489,15 @@ def quantify_multichannel(
         except BaseException:
             analyses.cancel()
             raise
+    if analysis is not None:
+        from .analysis import not_robust_warning
+
+        unit = frequency_unit(nominal.dt)
+        notes += [
+            not_robust_warning(name, an.stability, unit)
+            for name, an in analysis.items()
+            if not an.stability.robustly_stable
+        ]
     warnings = list(identified.warnings) + list(spectrum.warnings) + notes
     return MultichannelResult(
         identified=identified,

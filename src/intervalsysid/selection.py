@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from .errors import InputError
 from .identify.era import Mode
 from .spectrum import ErrorSpectrum
+from .units import frequency_unit
 
 __all__ = [
     "FrequencyRange",
@@ -204,6 +205,7 @@ def choose_frequencies(
     ('ranges', True)
     """
     lv = _check_level(level)
+    unit = frequency_unit(spectrum.dt)
     f = spectrum.frequency_hz
     above = spectrum.valid & (np.abs(spectrum.g_e) > lv) & (f > 0)
     nyq = spectrum.nyquist_hz
@@ -212,14 +214,14 @@ def choose_frequencies(
     if ranges:
         for lo, hi in ranges:
             if not (np.isfinite(lo) and np.isfinite(hi)):
-                raise InputError(f"range {lo}:{hi} Hz is not finite: give LO:HI in Hz")
+                raise InputError(f"range {lo}:{hi} {unit} is not finite: give LO:HI in {unit}")
             if lo >= hi:
                 raise InputError(
-                    f"range {lo:g}:{hi:g} Hz is inverted or empty: write LO:HI with LO < HI"
+                    f"range {lo:g}:{hi:g} {unit} is inverted or empty: write LO:HI with LO < HI"
                 )
             if lo <= 0 or hi > nyq:
                 raise InputError(
-                    f"range {lo:g}:{hi:g} Hz is outside (0, {nyq:g}] Hz (the Nyquist "
+                    f"range {lo:g}:{hi:g} {unit} is outside (0, {nyq:g}] {unit} (the Nyquist "
                     f"frequency of dt = {spectrum.dt:g} s): give ranges inside it"
                 )
             inside = (f >= lo) & (f <= hi)
@@ -227,15 +229,15 @@ def choose_frequencies(
             n_flagged = int(np.sum(inside & ~spectrum.valid))
             if idx.size == 0 and n_flagged and n_flagged == int(np.sum(inside)):
                 raise InputError(
-                    f"the input has no energy in range {lo:g}:{hi:g} Hz (its {n_flagged} DFT "
+                    f"the input has no energy in range {lo:g}:{hi:g} {unit} (its {n_flagged} DFT "
                     "point(s) are all flagged): choose a range the input excites"
                 )
             if idx.size == 0:
                 n_in = int(np.sum(inside & spectrum.valid))
                 raise InputError(
-                    f"range {lo:g}:{hi:g} Hz has no DFT point where |g_e| exceeds the bound "
+                    f"range {lo:g}:{hi:g} {unit} has no DFT point where |g_e| exceeds the bound "
                     f"{lv:.3g} ({n_in} point(s) inside, resolution "
-                    f"{spectrum.resolution_hz:.3g} Hz): widen it, lower --bound, or drop it"
+                    f"{spectrum.resolution_hz:.3g} {unit}): widen it, lower --bound, or drop it"
                 )
             chosen.append(FrequencyRange(float(lo), float(hi), idx, "given"))
         method = "ranges"
@@ -278,6 +280,7 @@ def auto_ranges(
     """
     f = spectrum.frequency_hz
     df = spectrum.resolution_hz
+    unit = frequency_unit(spectrum.dt)
     mag = np.where(spectrum.valid, np.abs(spectrum.g_e), 0.0)
     above = spectrum.valid & (mag > level) & (f > 0)
     pairs = sorted(
@@ -299,7 +302,7 @@ def auto_ranges(
         lo_lim = max(lo_lim, df * 0.5)
         window = np.flatnonzero((f >= lo_lim) & (f <= hi_lim))
         if window.size == 0 or fn >= spectrum.nyquist_hz:
-            notes.append(f"mode at {fn:.4g} Hz: outside the DFT grid, no range")
+            notes.append(f"mode at {fn:.4g} {unit}: outside the DFT grid, no range")
             continue
         centre = int(np.argmin(np.abs(f - fn)))
         # The peak may sit a bin or two off the natural frequency: start from the largest
@@ -307,7 +310,7 @@ def auto_ranges(
         near = window[np.abs(window - centre) <= gap]
         if near.size == 0 or not np.any(above[near]):
             notes.append(
-                f"mode at {fn:.4g} Hz: |g_e| does not exceed the bound {level:.3g} near it, "
+                f"mode at {fn:.4g} {unit}: |g_e| does not exceed the bound {level:.3g} near it, "
                 "no parametric range"
             )
             continue

@@ -409,3 +409,45 @@ def test_results_are_json_ready():
         assert set(data) >= {"robustly_stable", "method", "margin", "certificate"}
     up = stability_margin(AffinePolynomial([1.0, 1.0], [[0.0, 1.0]], [0.0], [1.0]), "s")
     assert up.to_dict()["margin"] is None and up.to_dict()["reason"] == "none"
+
+
+# ---------------------------------------------------------------------------- explanation
+def _z_family(nominal, basis, lower, upper, dt=0.1):
+    from intervalsysid.interval import AffineFamily
+
+    return AffineFamily.from_dict(
+        {
+            "domain": "z",
+            "dt": dt,
+            "numerator": [1.0],
+            "denominator": {"nominal": nominal, "basis": basis, "lower": lower, "upper": upper},
+        }
+    )
+
+
+def test_explanation_names_the_mode_and_the_coordinate_that_reach_the_circle():
+    from intervalsysid.interval import family_stability
+    from intervalsysid.interval.poles import natural_frequency
+
+    # z^2 - 1.2 z + b0, b0 = 0.81 + x: the pair reaches |z| = 1 at b0 = 1, x = 0.19;
+    # a second coordinate (z-coefficient) is nearly fixed.
+    fam = _z_family([1.0, -1.2, 0.81], [[0, 0, 1], [0, 1, 0]], [-0.5, -1e-4], [0.5, 1e-4])
+    st_ = family_stability(fam)
+    assert st_.robustly_stable is False
+    ex = st_.explanation
+    assert ex["reason"] == "boundary" and ex["margin"] == pytest.approx(0.19 / 0.5, rel=1e-3)
+    pole = np.roots([1.0, -1.2, 0.81])
+    pole = pole[pole.imag > 0][0]
+    assert ex["mode"]["frequency_hz"] == pytest.approx(float(natural_frequency(pole, "z", 0.1)))
+    assert ex["directions"][0]["coordinate"] == 0 and ex["directions"][0]["share"] > 0.99
+    assert abs(np.hypot(*ex["boundary_point"]) - 1.0) < 1e-6
+    assert st_.to_dict()["explanation"] == ex
+
+
+def test_no_explanation_for_a_robustly_stable_family_and_the_nominal_named_when_unstable():
+    from intervalsysid.interval import family_stability
+
+    stable = _z_family([1.0, -1.2, 0.81], [[0, 0, 1]], [-0.01], [0.01])
+    assert family_stability(stable).explanation is None
+    unstable = _z_family([1.0, -2.2, 1.21], [[0, 0, 1]], [-0.01], [0.01])  # double pole 1.1
+    assert family_stability(unstable).explanation["reason"] == "nominal"

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from ..data import IOData
 from ..errors import InputError
+from ..units import frequency_unit
 from .era import default_hankel_shape, era_orders, modal_table
 from .okid import default_observer_order, okid
 
@@ -96,7 +97,7 @@ class StabilizationDiagram:
     @property
     def frequency_unit(self) -> str:
         """``"Hz"``, or ``"cycles/sample"`` when the record had no time base (``dt = 1``)."""
-        return "cycles/sample" if self.dt == 1.0 else "Hz"
+        return frequency_unit(self.dt)
 
     def summary(self) -> str:
         cols = ", ".join(f"{c['frequency_hz']:.4g}" for c in self.columns) or "none"
@@ -357,7 +358,7 @@ def stabilization_diagram(
         _status(ps, previous, freq_tol, damping_tol, mac_tol, q > 1)
         poles.append(ps)
         previous = ps
-    unit = "cycles/sample" if data.dt == 1.0 else "Hz"
+    unit = frequency_unit(data.dt)
     if dropped:
         # The data hold exactly ms[-1] states (noise-free): that model's modes are the answer.
         columns = [

@@ -26,6 +26,7 @@ from intervalsysid.interval.family import (
     Domain,
     closed_loop_polynomial,
 )
+from intervalsysid.interval.poles import damping_ratio, natural_frequency
 from intervalsysid.interval.stability.edges import _edge_theorem_test
 from intervalsysid.interval.stability.kharitonov import kharitonov_polynomials, kharitonov_test
 from intervalsysid.interval.stability.margin import (
@@ -46,6 +47,7 @@ __all__ = [
     "PolynomialStability",
     "StabilityResult",
     "family_stability",
+    "instability_explanation",
     "robust_stability",
 ]
 
@@ -281,6 +283,7 @@ class StabilityResult:
     closed_loop: bool
     characteristic_family: AffinePolynomial
     details: PolynomialStability = field(repr=False)
+    explanation: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary in the ``analysis.json`` layout."""
@@ -291,7 +294,78 @@ class StabilityResult:
             "destabilizing_member": (
                 None if self.destabilizing_member is None else self.destabilizing_member.to_dict()
             ),
+            "explanation": self.explanation,
         }
+
+
+def instability_explanation(
+    poly: AffinePolynomial, domain: Domain, dt: float | None, margin: MarginResult
+) -> dict[str, Any]:
+    """Where and why a family that is not robustly stable first reaches the boundary.
+
+    ``reason`` is the margin's (``"boundary"``: a root reaches the unit circle or the
+    imaginary axis at the box scaling ``margin``; ``"coefficient"``, ``"degree"``,
+    ``"nominal"``: the nominal polynomial itself is not stable).  At a boundary crossing
+    ``z*``, the **mode** is the nominal root nearest to ``z*`` (its frequency in Hz, or in
+    cycles per sample when ``dt = 1``, and damping), and the **directions** are the box
+    coordinates that move ``p(z*)`` towards zero most: coordinate ``i`` can contribute
+    ``max over x_i in margin [l_i, u_i] of -Re(x_i b_i(z*) conj(p0(z*))) / |p0(z*)|``, and its
+    share of the sum over the coordinates is reported (the largest three).  Without a
+    crossing point the directions are the coordinates' reach on the coefficient that
+    vanishes first (the leading one for a degree drop).
+
+    Examples
+    --------
+    >>> from intervalsysid.interval import AffineFamily
+    >>> fam = AffineFamily.from_dict({"domain": "z", "dt": 1.0, "numerator": [1.0],
+    ...     "denominator": {"nominal": [1.0, 0.0, 0.81], "basis": [[0, 1, 0], [0, 0, 1]],
+    ...                     "lower": [-0.1, -0.5], "upper": [0.1, 0.5]}})
+    >>> ex = family_stability(fam).explanation
+    >>> ex["reason"], ex["mode"]["frequency_hz"] > 0, ex["directions"][0]["coordinate"]
+    ('boundary', True, 1)
+    """
+    rho = float(margin.margin)
+    nominal = np.asarray(poly.nominal, dtype=float)
+    roots = np.roots(nominal) if nominal.size > 1 else np.zeros(0, dtype=complex)
+    lo, hi = rho * poly.lower, rho * poly.upper
+    point = margin.boundary_point
+    out: dict[str, Any] = {
+        "reason": margin.reason,
+        "margin": float_or_none(rho),
+        "boundary_point": None if point is None else [float(point.real), float(point.imag)],
+        "mode": None,
+        "directions": [],
+    }
+    if point is not None and roots.size:
+        z = complex(point)
+        k = int(np.argmin(np.abs(roots - z)))
+        pole = complex(roots[k].real, abs(roots[k].imag))
+        out["mode"] = {
+            "pole": [pole.real, pole.imag],
+            "frequency_hz": float(natural_frequency(pole, domain, dt)),
+            "damping_ratio": float(damping_ratio(pole, domain, at_origin=-1.0)),
+        }
+        c = complex(np.polyval(nominal, z))
+        b = np.array([np.polyval(row, z) for row in poly.basis], dtype=complex)
+        toward = -(b * np.conj(c)).real / max(abs(c), np.finfo(float).tiny)
+        reach = np.maximum(toward * hi, toward * lo).clip(min=0.0)
+    else:
+        # The coefficient that vanishes: the leading one for a degree drop, else the
+        # smallest relative to its reach (a sign change of an s-polynomial).
+        col = 0
+        if margin.reason != "degree" and poly.basis.size:
+            span = np.abs(poly.basis).T @ np.maximum(np.abs(lo), np.abs(hi))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                col = int(np.nanargmin(np.where(span > 0, np.abs(nominal) / span, np.inf)))
+        toward = -poly.basis[:, col] * np.sign(nominal[col] if nominal[col] else 1.0)
+        reach = np.maximum(toward * hi, toward * lo).clip(min=0.0)
+    total = float(np.sum(reach))
+    if total > 0:
+        top = np.argsort(-reach, kind="stable")[:3]
+        out["directions"] = [
+            {"coordinate": int(i), "share": float(reach[i] / total)} for i in top if reach[i] > 0
+        ]
+    return out
 
 
 def family_stability(
@@ -343,6 +417,11 @@ def family_stability(
             roots=scaled_roots(chars[None, :], family.domain)[0],
             instability=float(res.destabilizing_instability or 0.0),
         )
+    explanation = (
+        None
+        if res.robustly_stable
+        else instability_explanation(poly, family.domain, family.dt, res.margin)
+    )
     return StabilityResult(
         robustly_stable=res.robustly_stable,
         method=res.method,
@@ -353,4 +432,5 @@ def family_stability(
         closed_loop=controller is not None,
         characteristic_family=poly,
         details=res,
+        explanation=explanation,
     )
