@@ -94,3 +94,15 @@ def test_weight_needs_enough_frequencies(run):
         constant_bound(
             run.spectrum, replace(wide, ranges=[FrequencyRange(0.0, 26.0, wide.indices, "given")])
         )
+
+
+def test_a_bound_above_the_nominal_response_is_warned_about():
+    from intervalsysid.examples.demo import example_run
+
+    res = example_run()
+    big = design_bound(res.spectrum, res.selection, value=1e3)
+    assert big.above_nominal_fraction > 0.99
+    assert any("exceeds |g0|" in w for w in big.warnings)
+    assert res.nonparametric.above_nominal_fraction < 0.5
+    assert not any("exceeds |g0|" in w for w in res.nonparametric.warnings)
+    assert big.to_dict()["above_nominal_fraction"] == big.above_nominal_fraction

@@ -97,3 +97,29 @@ def test_parse_ranges_errors():
     with pytest.raises(InputError, match="LO:HI"):
         parse_ranges("0.6-1.0")
     assert parse_ranges(["0.6:1", "2:3"]) == [(0.6, 1.0), (2.0, 3.0)]
+
+
+def test_a_range_of_a_single_point_is_warned_about():
+    from intervalsysid.examples.demo import example_run
+
+    res = example_run()
+    f = res.spectrum.frequency_hz
+    k = int(np.argmax(np.abs(res.spectrum.g_e) * (f > 5.5) * (f < 7)))
+    half = 0.4 * (f[1] - f[0])
+    sel = choose_frequencies(res.spectrum, 1e-12, ranges=[(f[k] - half, f[k] + half)])
+    assert sel.n_points == 1
+    assert any("holds a single point" in n for n in sel.notes)
+
+
+def test_a_mode_outside_the_excited_band_gets_no_range_and_a_reason():
+    from intervalsysid.data import load_data
+    from intervalsysid.examples import robot_arm_path
+    from intervalsysid.identify.nominal import identify_nominal
+    from intervalsysid.spectrum import error_spectrum
+
+    data = load_data(robot_arm_path(), inputs="robot_arm_dat:1", outputs="robot_arm_dat:2", dt=1)
+    nom = identify_nominal(data, 6)
+    spec = error_spectrum(data, nom)
+    sel = choose_frequencies(spec, 0.7, modes=nom.modes)
+    assert [round(r.mode_frequency_hz, 3) for r in sel.ranges] == [0.058, 0.127]
+    assert any("0.3386 cycles/sample: outside the input's excited band" in n for n in sel.notes)

@@ -88,3 +88,22 @@ def test_bad_inputs(noisy):
     )
     with pytest.raises(InputError, match="pole on the unit circle"):
         error_spectrum(rec.data, bad)
+
+
+def test_a_swept_sine_is_informative_only_in_its_band():
+    # DaISy robot arm: a periodic sweep with no energy above about 0.22 cycles/sample.
+    from intervalsysid.data import load_data
+    from intervalsysid.examples import robot_arm_path
+    from intervalsysid.identify.nominal import identify_nominal
+    from intervalsysid.spectrum import excited_band
+
+    data = load_data(robot_arm_path(), inputs="robot_arm_dat:1", outputs="robot_arm_dat:2", dt=1)
+    spec = error_spectrum(data, identify_nominal(data, 6))
+    f = spec.frequency_hz
+    assert not spec.valid[f > 0.23].any() and spec.valid[(f > 0.01) & (f < 0.2)].all()
+    assert any(
+        "outside the input's excited band" in w and "cycles/sample" in w for w in spec.warnings
+    )
+    # A random input's smoothed power is flat: nothing is outside its band.
+    rng = np.random.default_rng(0)
+    assert excited_band(np.abs(np.fft.rfft(rng.standard_normal(4096))) ** 2).all()

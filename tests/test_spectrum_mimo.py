@@ -245,7 +245,10 @@ def test_one_record_per_shaker_recovers_G_exactly_when_periodic():
     v = spec.valid
     np.testing.assert_allclose(spec.g_hat[v], G[v], rtol=0, atol=1e-10 * np.abs(G).max())
     np.testing.assert_array_equal(spec.g_e[~v], 0)
-    assert spec.warnings == ["2 frequencies carry no energy on some input and were left out of g_e"]
+    assert spec.warnings == [
+        "2 frequencies carry no energy on some input, or lie outside its excited band, and "
+        "were left out of g_e"
+    ]
 
 
 def test_more_runs_than_inputs_is_a_least_squares_fit():

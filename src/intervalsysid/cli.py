@@ -701,7 +701,10 @@ class _Say:
             return
         c = self.console
         sel = q.selection
-        ranges = ", ".join(f"{r.lo_hz:.3f}-{r.hi_hz:.3f} Hz ({r.indices.size})" for r in sel.ranges)
+        ranges = ", ".join(
+            f"{r.lo_hz:.4g}-{r.hi_hz:.4g} {sel.frequency_unit} ({r.indices.size})"
+            for r in sel.ranges
+        )
         c.print(
             f"\n[bold]Parametric uncertainty[/bold]: {sel.n_points} points above "
             f"|g_e| > {sel.level:.3g} ({sel.method}): {ranges}"

@@ -69,7 +69,9 @@ class Selection:
     method : str
         ``"ranges"`` or ``"auto"``.
     notes : list of str
-        What the automatic choice left out, and why.
+        What the automatic choice left out, and why, and ranges of a single point.
+    frequency_unit : str
+        ``"Hz"``, or ``"cycles/sample"`` for a record without a time base.
     """
 
     ranges: list[FrequencyRange]
@@ -78,6 +80,7 @@ class Selection:
     level: float
     method: str
     notes: list[str] = field(default_factory=list)
+    frequency_unit: str = "Hz"
 
     @property
     def n_points(self) -> int:
@@ -92,7 +95,8 @@ class Selection:
     def summary(self) -> str:
         """A few lines for a terminal or a notebook."""
         ranges = ", ".join(
-            f"{r.lo_hz:.3f}-{r.hi_hz:.3f} Hz ({r.indices.size})" for r in self.ranges
+            f"{r.lo_hz:.4g}-{r.hi_hz:.4g} {self.frequency_unit} ({r.indices.size})"
+            for r in self.ranges
         )
         return (
             f"{self.n_points} points above |g_e| > {self.level:.3g} ({self.method})\n"
@@ -250,6 +254,13 @@ def choose_frequencies(
                 "treat as parametric uncertainty; lower --bound or give --ranges"
             )
     indices = np.unique(np.concatenate([r.indices for r in chosen])).astype(np.int64)
+    for rg in chosen:
+        if rg.indices.size == 1:
+            notes.append(
+                f"the range {rg.lo_hz:.4g}-{rg.hi_hz:.4g} {unit} holds a single point: one "
+                "realised model is all the data say about that mode there; widen the range, "
+                "use a longer record (finer resolution), or leave it out"
+            )
     return Selection(
         ranges=chosen,
         indices=indices,
@@ -257,6 +268,7 @@ def choose_frequencies(
         level=lv,
         method=method,
         notes=notes,
+        frequency_unit=unit,
     )
 
 
@@ -308,6 +320,12 @@ def auto_ranges(
         # The peak may sit a bin or two off the natural frequency: start from the largest
         # error within the gap tolerance.
         near = window[np.abs(window - centre) <= gap]
+        if not np.any(spectrum.valid[window]):
+            notes.append(
+                f"mode at {fn:.4g} {unit}: outside the input's excited band (or where the "
+                "input has no energy), no parametric range: the record does not determine it"
+            )
+            continue
         if near.size == 0 or not np.any(above[near]):
             notes.append(
                 f"mode at {fn:.4g} {unit}: |g_e| does not exceed the bound {level:.3g} near it, "

@@ -6,9 +6,12 @@ state (Eq. 8); ``g_e(z_k) = DFT(y_e)_k / DFT(u)_k`` on the DFT grid
 
 A frequency whose input DFT is negligible carries no information about the system: it is
 *flagged*, ``g_e`` there is not computed (stored as 0 and marked invalid) and it is never
-chosen for the parametric uncertainty.  Negligible means below ``input_floor`` times the
-RMS of ``|DFT(u)|`` (default 1e-6: exact zeros of a multisine or a band-limited input,
-not the occasional small value of a random input).
+chosen for the parametric uncertainty, the bound or the envelope checks.  Negligible means
+below ``input_floor`` times the RMS of ``|DFT(u)|`` (default 1e-6: exact zeros of a
+multisine or a band-limited input, not the occasional small value of a random input), or
+outside the input's **excited band**: its power averaged over 1 % of the band below
+``DEFAULT_BAND_FLOOR`` (1e-4, -40 dB) of that average's peak, the stop band of a swept sine
+(:func:`excited_band`).
 
 The averaged ``"h1"`` estimator (Welch cross- over auto-spectrum, Hann window, half
 overlap) is an option and a departure from the paper: it trades frequency resolution (its
@@ -29,7 +32,8 @@ Several inputs: :func:`matrix_error_spectrum` gives the ``q x r`` matrix ``G_e(z
   estimators).
 
 A frequency is flagged (``g_e`` left 0, ``valid`` False) where an input has no energy
-(``input_floor`` as above, on each input) or where the input cross-power matrix (``S_uu``,
+(``input_floor`` as above, on each input) or lies outside its excited band
+(:func:`excited_band`), or where the input cross-power matrix (``S_uu``,
 or ``U U^H`` for ``"dft"``: the normal matrix of the least squares) has a condition number
 above ``condition_limit`` (default 1e8, i.e. 1e4 on the amplitudes): the inputs there are
 too close to linearly dependent for ``G_e`` to be resolved.
@@ -41,25 +45,34 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
 from .data import IOData
 from .errors import InputError
 from .identify.nominal import NominalModel
 from .simulate import simulate
+from .units import frequency_unit
 
 __all__ = [
+    "DEFAULT_BAND_FLOOR",
     "DEFAULT_CONDITION_LIMIT",
     "DEFAULT_INPUT_FLOOR",
     "ErrorSpectrum",
     "MatrixErrorSpectrum",
     "error_spectrum",
+    "excited_band",
     "matrix_error_spectrum",
 ]
 
 DEFAULT_INPUT_FLOOR = 1e-6
 """Input DFT magnitudes below this fraction of their RMS are flagged as carrying nothing."""
+
+DEFAULT_BAND_FLOOR = 1e-4
+"""A frequency lies outside the input's excited band when the input's power there, averaged
+over 1 % of the band (at least 3 bins), is below this fraction of that average's peak
+(-40 dB): what a swept sine or a band-limited noise leaves above its band is leakage, and
+the ratio of the output error to it is noise, not the system."""
 
 DEFAULT_CONDITION_LIMIT = 1e8
 """Largest condition number of the input cross-power matrix at a frequency kept in ``G_e``."""
@@ -70,6 +83,31 @@ _CONSTANT_INPUT = 1e-9
 
 # A nominal pole this close to the unit circle makes g(z, p0) unbounded on the DFT grid.
 _UNIT_CIRCLE_MARGIN = 1e-9
+
+
+def excited_band(power: ArrayLike, floor: float = DEFAULT_BAND_FLOOR) -> NDArray[np.bool_]:
+    """Where the input excites the system: its smoothed power above ``floor`` times the peak.
+
+    ``power`` is the input's power per frequency (``|DFT(u)|^2``, or ``P_uu``), or one
+    column per input (then every input must be in its band).  The moving average over
+    ``max(3, n // 100)`` bins keeps the occasional small value of a random input (whose
+    smoothed power is flat) and drops the stop band of a sweep.
+
+    Examples
+    --------
+    >>> p = np.r_[np.ones(50), np.full(50, 1e-9)]  # a band-limited input
+    >>> band = excited_band(p)
+    >>> bool(band[:48].all()), bool(band[52:].any())
+    (True, False)
+    """
+    P = np.asarray(power, dtype=float)
+    cols = P.reshape(P.shape[0], -1)
+    width = max(3, cols.shape[0] // 100)
+    kernel = np.ones(width) / width
+    smooth = np.column_stack([np.convolve(c, kernel, mode="same") for c in cols.T])
+    peak = smooth.max(axis=0)
+    inside = smooth >= floor * np.where(peak > 0, peak, np.inf)
+    return np.all(inside, axis=1)
 
 
 @dataclass(frozen=True, repr=False)
@@ -86,7 +124,8 @@ class ErrorSpectrum:
     g_e : ndarray
         Model-error spectrum (0 where flagged).
     valid : ndarray of bool
-        False where the input carries no energy (flagged).
+        False where the input carries no energy or lies outside its excited band
+        (:func:`excited_band`): flagged.
     input_magnitude : ndarray
         ``|DFT(u)|`` (or ``sqrt(P_uu)`` for H1), for reports.
     y_e : ndarray
@@ -127,11 +166,23 @@ class ErrorSpectrum:
     @property
     def warnings(self) -> list[str]:
         """What a user must know about the spectrum."""
-        if self.flagged.size:
-            return [
-                f"{self.flagged.size} frequencies carry no input energy and were left out of g_e"
-            ]
-        return []
+        if not self.flagged.size:
+            return []
+        out_of_band = ~excited_band(self.input_magnitude**2)
+        n_band = int(np.sum(out_of_band))
+        n_zero = int(self.flagged.size - np.sum(out_of_band & ~self.valid))
+        out = []
+        if n_zero:
+            out.append(f"{n_zero} frequencies carry no input energy and were left out of g_e")
+        if n_band:
+            unit = frequency_unit(self.dt)
+            f = self.frequency_hz[out_of_band]
+            out.append(
+                f"{n_band} frequencies ({f.min():.4g} to {f.max():.4g} {unit}) lie outside the "
+                f"input's excited band (its power there below {DEFAULT_BAND_FLOOR:g} of the "
+                "peak) and were left out of g_e, the ranges, the bound and the envelope checks"
+            )
+        return out
 
     def summary(self) -> str:
         """A few lines for a terminal or a notebook."""
@@ -223,7 +274,7 @@ def error_spectrum(
         Ye = np.fft.rfft(y_e)
         f = np.fft.rfftfreq(N, data.dt)
         mag = np.abs(U)
-        valid = mag > input_floor * np.sqrt(np.mean(mag**2))
+        valid = (mag > input_floor * np.sqrt(np.mean(mag**2))) & excited_band(mag**2)
         g_e = np.zeros_like(U)
         g_e[valid] = Ye[valid] / U[valid]  # Eq. 9
     elif estimator == "h1":
@@ -233,7 +284,7 @@ def error_spectrum(
         f, Puu = signal.welch(u, fs=1.0 / data.dt, nperseg=nper)
         _, Puy = signal.csd(u, y_e, fs=1.0 / data.dt, nperseg=nper)
         mag = np.sqrt(Puu)
-        valid = Puu > (input_floor**2) * np.mean(Puu)
+        valid = (Puu > (input_floor**2) * np.mean(Puu)) & excited_band(Puu)
         g_e = np.zeros(f.size, dtype=complex)
         # scipy's csd(x, y) is conj(X) Y, so Puy / Puu is the H1 estimate of y_e / u.
         g_e[valid] = Puy[valid] / Puu[valid]
@@ -341,7 +392,8 @@ class MatrixErrorSpectrum:
         silent = int(np.count_nonzero(~self.valid & ~self.ill_conditioned))
         if silent:
             out.append(
-                f"{silent} frequencies carry no energy on some input and were left out of g_e"
+                f"{silent} frequencies carry no energy on some input, or lie outside its "
+                "excited band, and were left out of g_e"
             )
         bad = int(np.count_nonzero(self.ill_conditioned))
         if bad:
@@ -608,6 +660,7 @@ def matrix_error_spectrum(
     energy = np.real(np.einsum("kjj->kj", gram))  # (Ns, r)
     mag = np.sqrt(np.maximum(energy, 0.0))
     has_energy = np.all(energy > (input_floor**2) * np.mean(energy, axis=0), axis=1)
+    has_energy &= excited_band(energy)
     condition = _condition(gram)
     ill = has_energy & ~(condition <= condition_limit)
     valid = has_energy & ~ill

@@ -20,7 +20,7 @@ frequencies is refused.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -36,6 +36,7 @@ __all__ = [
     "BOUND_KINDS",
     "DEFAULT_COVERAGE",
     "NonparametricBound",
+    "above_nominal",
     "constant_bound",
     "design_bound",
     "fit_weight",
@@ -75,6 +76,9 @@ class NonparametricBound:
         Share of those where ``|Delta G| >= |g_e|``.
     uncovered_hz : ndarray
         Where it does not.
+    above_nominal_fraction : float
+        Share of the modal band's informative frequencies where ``|Delta G|`` exceeds
+        ``|g0|`` (:func:`above_nominal`; set by :func:`design_bound`).
     """
 
     kind: str
@@ -89,6 +93,7 @@ class NonparametricBound:
     must_cover_hz: NDArray[np.float64] = field(repr=False)
     covered_fraction: float = 0.0
     uncovered_hz: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False)
+    above_nominal_fraction: float = 0.0
 
     def magnitude(self, frequency_hz: ArrayLike) -> NDArray[np.float64]:
         """``|Delta G|`` at the given frequencies (Hz)."""
@@ -103,13 +108,24 @@ class NonparametricBound:
     @property
     def warnings(self) -> list[str]:
         """What a user must know about the bound."""
+        out = []
         if self.covered_fraction < 0.5:
-            return [
+            out.append(
                 f"the nonparametric bound covers |g_e| at only "
                 f"{100 * self.covered_fraction:.0f} % of the frequencies outside the "
                 "parametric ranges"
-            ]
-        return []
+            )
+        if self.above_nominal_fraction > 0.5:
+            what = f"|Delta G| = {self.value:.3g}" if self.kind == "constant" else "|W|"
+            out.append(
+                f"the nonparametric bound {what} exceeds |g0| at "
+                f"{100 * self.above_nominal_fraction:.0f} % of the informative frequencies of "
+                "the modal band: "
+                "there the bound, not the parametric family, is the model's uncertainty; a "
+                "frequency-shaped bound (--bound-kind weight) follows |g_e| instead, or check "
+                "the order and the input's band"
+            )
+        return out
 
     def summary(self) -> str:
         """A few lines for a terminal or a notebook."""
@@ -150,6 +166,7 @@ class NonparametricBound:
             "must_cover_points": int(self.must_cover_hz.size),
             "covered_fraction": self.covered_fraction,
             "uncovered_frequency_hz": [float(f) for f in self.uncovered_hz],
+            "above_nominal_fraction": self.above_nominal_fraction,
         }
 
 
@@ -379,7 +396,36 @@ def design_bound(
     5e-08
     """
     if kind == "constant":
-        return constant_bound(spectrum, selection, value, coverage)
-    if kind == "weight":
-        return fit_weight(spectrum, selection, order, coverage)
-    raise InputError(f"unknown bound kind '{kind}': use 'constant' or 'weight'")
+        bound = constant_bound(spectrum, selection, value, coverage)
+    elif kind == "weight":
+        bound = fit_weight(spectrum, selection, order, coverage)
+    else:
+        raise InputError(f"unknown bound kind '{kind}': use 'constant' or 'weight'")
+    return replace(bound, above_nominal_fraction=above_nominal(bound, spectrum, selection))
+
+
+def above_nominal(
+    bound: NonparametricBound, spectrum: ErrorSpectrum, selection: Selection
+) -> float:
+    """Share of the modal band's informative frequencies where ``|Delta G| > |g0|``.
+
+    The modal band is from half the lowest parametric range's start to twice the highest
+    one's end (the band a designer uses the model in; far above the modes ``|g0|`` falls
+    below any constant bound, as the paper's Mini-Mast bound does above 10 Hz), and only
+    frequencies with input energy count.  Above one half, the bound, not the parametric
+    family, carries most of the uncertainty: :attr:`NonparametricBound.warnings` says so.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> above_nominal(res.nonparametric, res.spectrum, res.selection) < 0.5
+    True
+    """
+    f = spectrum.frequency_hz
+    lo = 0.5 * min(r.lo_hz for r in selection.ranges) if selection.ranges else 0.0
+    hi = 2.0 * max(r.hi_hz for r in selection.ranges) if selection.ranges else np.inf
+    band = spectrum.valid & (f >= lo) & (f <= hi)
+    if not band.any():
+        return 0.0
+    return float(np.mean(bound.magnitude(f[band]) > np.abs(spectrum.g0[band])))
