@@ -1,5 +1,6 @@
 """The run's report and exports: opens in a real browser, loads back, recomputes."""
 
+import itertools
 import json
 import os
 import shutil
@@ -205,3 +206,230 @@ def test_report_renders_in_headless_chromium(demo_dir, tmp_path):
         assert (tmp_path / "report.png").stat().st_size > 10_000
     finally:
         driver.quit()
+
+
+# ---------------------------------------------------------------------------- self-explaining
+# The figures and the report explain themselves: legends, units, definitions, words for
+# unbounded ranges, cycles/sample for a record without a time base.
+def _drawn(fig):
+    """``fig`` drawn on an Agg canvas; returns its renderer (extents are then final)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
+def _inside(inner, outer, slack=0.5):
+    return (
+        inner.x0 >= outer.x0 - slack
+        and inner.x1 <= outer.x1 + slack
+        and inner.y0 >= outer.y0 - slack
+        and inner.y1 <= outer.y1 + slack
+    )
+
+
+@pytest.fixture(scope="module")
+def calibrated_clusters(minimast_run):
+    """The calibrated family's cluster figure of the seed-0 demo pipeline, drawn."""
+    from intervalsysid.report.figures import cluster_figure
+
+    fig = cluster_figure(minimast_run, "discrete_calibrated")
+    return fig, _drawn(fig)
+
+
+@pytest.fixture(scope="module")
+def unbounded_clusters():
+    """One cluster holding z = 0 and z = 1 (f from 0, unbounded; every damping), dt = 1."""
+    from intervalsysid.interval import AffinePolynomial, plot_root_clusters, root_clusters
+
+    poly = AffinePolynomial([1.0, -1.0, 0.0], [[0, 1, 0], [0, 0, 1]], [-40.0, -40.0], [40.0, 40.0])
+    rc = root_clusters(poly, "z", dt=1.0)
+    title = "discrete_calibrated: root clusters and poles of the realised models (Fig. 8)"
+    fig = plot_root_clusters(rc, extra_roots=[0.5, 500.0], extra_label="marked", title=title)
+    return rc, fig, _drawn(fig)
+
+
+def test_cluster_figure_legend_names_every_marker(calibrated_clusters):
+    fig, _ = calibrated_clusters
+    (legend,) = fig.legends
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == [
+        "root cluster (outer approximation)",
+        "root loci of exposed box edges",
+        "box-centre member's roots",
+        "nominal model's poles",
+        "poles of the realised models p^γ",
+        "unit circle |z| = 1 (stability boundary)",
+    ]
+    # a calibrated family is not built from the realised models: the figure says so
+    note = legend.get_title().get_text().replace("\n", " ")
+    assert "lie outside every cluster" in note and "not built from the realised models" in note
+
+
+def test_cluster_figure_axis_labels_carry_units(calibrated_clusters, unbounded_clusters):
+    from intervalsysid.interval import AffinePolynomial, plot_root_clusters, root_clusters
+
+    fig, _ = calibrated_clusters
+    assert {(ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes} == {("Re z", "Im z")}
+    assert all(" Hz" in ax.get_title() for ax in fig.axes)
+    s_rc = root_clusters(AffinePolynomial([1.0, 1.0, 4.5], [[0, 1, 0]], [-0.1], [0.1]), "s")
+    for unit, freq in (("s", "Hz"), ("sample", "cycles/sample")):
+        s_fig = plot_root_clusters(s_rc, show_loci=False, time_unit=unit)
+        ax = s_fig.axes[0]
+        assert (ax.get_xlabel(), ax.get_ylabel()) == (f"Re s (rad/{unit})", f"Im s (rad/{unit})")
+        assert f" {freq}" in ax.get_title()
+        labels = [t.get_text() for t in s_fig.legends[0].get_texts()]
+        assert "imaginary axis Re s = 0 (stability boundary)" in labels
+    # dt = 1 (no time base): frequencies per sample without being told
+    _, z_fig, _ = unbounded_clusters
+    assert "cycles/sample" in z_fig.axes[0].get_title()
+
+
+def test_cluster_figure_title_legend_and_panels_fit(calibrated_clusters, unbounded_clusters):
+    for fig, renderer in (calibrated_clusters, unbounded_clusters[1:]):
+        box = fig.bbox
+        texts = [fig._suptitle, fig.legends[0]] + [ax.title for ax in fig.axes]
+        for text in texts:
+            assert _inside(text.get_window_extent(renderer), box), text
+    # the single-cluster figure is wide enough for a legend of two columns or more
+    _, fig, _ = unbounded_clusters
+    assert fig.get_figwidth() >= 7.0 and fig.legends[0]._ncols >= 2
+
+
+def test_cluster_figure_tick_labels_do_not_overlap(calibrated_clusters, unbounded_clusters):
+    for fig, renderer in (calibrated_clusters, unbounded_clusters[1:]):
+        for ax in fig.axes:
+            for axis, lo, hi in ((ax.xaxis, "x0", "x1"), (ax.yaxis, "y0", "y1")):
+                boxes = sorted(
+                    (t.get_window_extent(renderer) for t in axis.get_ticklabels() if t.get_text()),
+                    key=lambda b: getattr(b, lo),
+                )
+                assert len(boxes) >= 2
+                for a, b in itertools.pairwise(boxes):
+                    assert getattr(a, hi) <= getattr(b, lo), (ax.get_title(), axis)
+
+
+def test_cluster_panels_go_by_increasing_frequency(calibrated_clusters, demo_dir):
+    import re
+
+    fig, _ = calibrated_clusters
+    titles = [ax.get_title() for ax in fig.axes]
+    assert [t.split(":")[0] for t in titles] == [f"cluster {k}" for k in range(1, 4)]
+    lows = [float(re.search(r"f ([0-9.]+) to", t).group(1)) for t in titles]
+    assert lows == sorted(lows) and lows[0] < 1.0 < 6.0 < lows[-1]
+    # the report's cluster tables are in the same order
+    text = (demo_dir / "report.html").read_text()
+    table = text.split("discrete_structure2 cluster</th>")[1].split("</table>")[0]
+    rows = [float(x) for x in re.findall(r'<td class="l">\d+</td><td>([0-9.]+) &ndash;', table)]
+    assert len(rows) == 3 and rows == sorted(rows)
+
+
+def test_unbounded_cluster_is_in_words_in_the_figure(unbounded_clusters):
+    rc, fig, _ = unbounded_clusters
+    (c,) = rc.clusters
+    assert c.frequency_hz == (0.0, np.inf) and c.damping_ratio == (-1.0, 1.0)
+    title = fig.axes[0].get_title()
+    assert "unbounded" in title and "inf" not in title and "-1-1" not in title
+    assert "z = 1 (on the stability boundary)" in title and "z = 0" in title
+    # the view spans |z| up to about 40: the panel says why the unit circle is not seen
+    notes = [t.get_text() for t in fig.axes[0].texts]
+    assert any("unit circle" in n for n in notes)
+    # one of the two marked roots (500) is outside the cluster, and the legend counts it
+    assert fig.legends[0].get_title().get_text().startswith("1 of 2 marked (*) lie outside")
+
+
+def test_report_defines_what_a_reader_must_interpret(demo_dir):
+    text = (demo_dir / "report.html").read_text()
+    plain = " ".join(text.replace("&#x27;", "'").split())
+    for term in ("Stability margin.", "Envelope.", "Root cluster.", "Nonparametric bound."):
+        assert f'<p class="def"><b>{term}</b>' in text, term
+    assert (
+        "the largest factor by which the parameter box can be scaled about the nominal "
+        "model with the verdict still holding" in plain
+    )
+    assert "“not robustly stable (margin 0.875)”" in plain
+    # each definition comes before the figures and tables it explains
+    assert text.index("<b>Envelope.</b>") < text.index('alt="discrete_structure1: envelopes')
+    assert text.index("<b>Root cluster.</b>") < text.index("discrete_structure1 cluster</th>")
+
+
+def test_unbounded_ranges_and_margins_read_as_words():
+    from intervalsysid.report import render_report
+
+    cluster = {
+        "polygon": [[-2.0, -1.0], [2.0, -1.0], [2.0, 1.0], [-2.0, 1.0]],
+        "frequency_hz": [0.0, None],
+        "damping_ratio": [-1.0, 1.0],
+    }
+    record = {
+        "command": "run",
+        "data": {"samples": 10, "dt": 0.1, "inputs": ["u"], "outputs": ["y"], "source": "x"},
+        "analysis": {
+            "discrete_calibrated": {
+                "stability": {"robustly_stable": False, "method": "zero-exclusion", "margin": 0.5},
+                "root_clusters": [cluster],
+                "envelope": {"unbounded_frequency_hz": [1.0]},
+            },
+            "continuous_structure2": {
+                "stability": {"robustly_stable": True, "method": "kharitonov", "margin": None},
+                "root_clusters": [{**cluster, "frequency_hz": [0.0, 3.0]}],
+                "envelope": {"unbounded_frequency_hz": []},
+            },
+        },
+    }
+    text = render_report(record)
+    table = text.split("discrete_calibrated cluster</th>")[1].split("</table>")[0]
+    assert "0 &ndash; unbounded" in table and "holds z = 0" in table and "holds z = 1" in table
+    assert "&ndash; &ndash;" not in text and "inf" not in table.lower()
+    assert "holds s = 0" in text.split("continuous_structure2 cluster</th>")[1]
+    # a margin of JSON null (no destabilising scaling) is a word, not a dash
+    side = text.split("Families side by side")[1]
+    assert "<td>unbounded</td>" in side and "continuous_structure2" in side
+
+
+@pytest.fixture(scope="module")
+def robot_arm_run():
+    """The robot arm (DaISy 96-009, no sampling period: dt = 1), no bootstrap, analysed."""
+    from intervalsysid.data import load_data
+    from intervalsysid.examples import robot_arm_path
+    from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
+    from intervalsysid.record import quantify_record
+
+    data = load_data(robot_arm_path(), inputs="robot_arm_dat:1", outputs="robot_arm_dat:2", dt=1)
+    res = quantify(data, IdentifySettings(6), UncertaintySettings(bootstrap=0))
+    return res, quantify_record(res, "run")
+
+
+def test_a_dt_1_run_is_in_cycles_per_sample(robot_arm_run):
+    from intervalsysid.report import cluster_figure, error_figure, render_report
+
+    res, record = robot_arm_run
+    text = render_report(record)
+    assert "cycles/sample" in text and "(Hz)" not in text
+    assert "frequency (cycles/sample)" in text and "range (cycles/sample)" in text
+    assert " Hz)" not in text  # nor the uncovered frequencies of the nonparametric bound
+    assert error_figure(res).axes[0].get_xlabel() == "frequency (cycles/sample)"
+    fig = cluster_figure(res, "continuous_structure2")
+    assert fig.axes[0].get_xlabel() == "Re s (rad/sample)"
+    assert all("cycles/sample" in ax.get_title() for ax in fig.axes)
+
+
+def test_settings_agree_with_how_the_ranges_were_chosen(demo_dir):
+    import re
+
+    rec = json.loads((demo_dir / "result.json").read_text())
+    assert rec["selected"]["method"] == "auto" and rec["settings_used"]["auto_ranges"] is False
+    text = (demo_dir / "report.html").read_text()
+    assert "(auto ranges;" in text
+    row = re.search(r'<td class="l">auto_ranges</td><td class="l">([^<]*)</td>', text).group(1)
+    assert row.startswith("yes") and "default" in row
+
+
+def test_families_side_by_side_lists_every_family(demo_dir):
+    rec = json.loads((demo_dir / "result.json").read_text())
+    assert any(n.startswith("continuous") for n in rec["analysis"])
+    text = (demo_dir / "report.html").read_text()
+    side = text.split("<h2>Families side by side</h2>")[1].split("</table>")[0]
+    for name in rec["analysis"]:
+        assert f'<td class="l">{name}</td>' in side, name

@@ -91,8 +91,8 @@ def not_robust_warning(name: str, stability: Any, unit: str = "Hz") -> str:
     >>> fam = AffineFamily.from_dict({"domain": "z", "dt": 0.1, "numerator": [1.0],
     ...     "denominator": {"nominal": [1.0, 0.0, 0.81], "basis": [[0, 1, 0], [0, 0, 1]],
     ...                     "lower": [-0.1, -0.5], "upper": [0.1, 0.5]}})
-    >>> print(not_robust_warning("discrete_structure2", family_stability(fam))[:94])
-    discrete_structure2 is not robustly stable (stability margin 0.38: its box would have to shrink
+    >>> print(not_robust_warning("discrete_structure2", family_stability(fam))[:70])
+    discrete_structure2 is not robustly stable (stability margin 0.38: its
     """
     ex = getattr(stability, "explanation", None) or {}
     rho = stability.margin

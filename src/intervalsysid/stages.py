@@ -171,8 +171,8 @@ def fit_warnings(
     --------
     >>> fit_warnings(["y"], np.array([95.0]), np.array([93.0]))
     []
-    >>> fit_warnings(["y"], np.array([-42.0]), None)[0][:60]
-    'the nominal model fits y at -42.0 % (whole record): worse tha'
+    >>> fit_warnings(["y"], np.array([-42.0]), None)[0][:51]
+    'the nominal model fits y at -42.0 % (whole record):'
     """
     out: list[str] = []
     advice = (

@@ -16,5 +16,11 @@ __all__ = ["frequency_unit"]
 
 
 def frequency_unit(dt: float | None) -> str:
-    """``"cycles/sample"`` for ``dt = 1`` (no time base given), else ``"Hz"``."""
+    """``"cycles/sample"`` for ``dt = 1`` (no time base given), else ``"Hz"``.
+
+    Examples
+    --------
+    >>> frequency_unit(1), frequency_unit(1 / 1024), frequency_unit(None)
+    ('cycles/sample', 'Hz', 'Hz')
+    """
     return "cycles/sample" if dt is not None and float(dt) == 1.0 else "Hz"

@@ -47,7 +47,13 @@ def test_layout_is_exactly_the_issue_layout(structure2):
         assert set(cluster) == {"polygon", "frequency_hz", "damping_ratio"}
         assert all(len(v) == 2 for v in cluster["polygon"])
         assert len(cluster["frequency_hz"]) == 2 and len(cluster["damping_ratio"]) == 2
-    assert set(data["stability"]) == {"robustly_stable", "method", "margin", "destabilizing_member"}
+    assert set(data["stability"]) == {
+        "robustly_stable",
+        "method",
+        "margin",
+        "destabilizing_member",
+        "explanation",  # why it is not robustly stable (null when it is)
+    }
 
 
 def test_structure2_is_stable_and_consistent(structure2):

@@ -162,8 +162,8 @@ def era_orders(
 
     Examples
     --------
-    >>> Y = np.array([0.0] + [0.5 ** (k - 1) for k in range(1, 50)])[:, None, None]
-    >>> [r.order for r in era_orders(Y, [1, 2], rows=20, cols=20)]
+    >>> Y = np.array([0.0] + [0.5 ** (k - 1) + (-0.3) ** (k - 1) for k in range(1, 50)])
+    >>> [r.order for r in era_orders(Y[:, None, None], [1, 2], rows=20, cols=20)]
     [1, 2]
     """
     Y = np.asarray(markov, dtype=float)

@@ -332,6 +332,13 @@ def stabilization_diagram(
     ------
     InputError
         Orders that are not positive, or above what the record supports.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import modal
+    >>> dg = stabilization_diagram(modal.generate(seed=0, samples=4096).data, range(2, 21, 2))
+    >>> dg.suggested_order, [round(c["frequency_hz"], 1) for c in dg.columns]
+    (10, [0.8, 2.9, 3.2, 5.6, 8.7])
     """
     ms = sorted({int(m) for m in (default_orders(data) if orders is None else orders)})
     if not ms or ms[0] < 1:

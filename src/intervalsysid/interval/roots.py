@@ -755,55 +755,260 @@ def family_root_clusters(family: AffineFamily, **kwargs: Any) -> RootClusters:
     return root_clusters(family.denominator, family.domain, family.dt, **kwargs)
 
 
+def _frequency_unit(time_unit: str) -> str:
+    """``Hz`` for seconds, ``cycles/<unit>`` otherwise (dt = 1: cycles per sample)."""
+    return "Hz" if time_unit == "s" else f"cycles/{time_unit}"
+
+
+def _range_words(lo: float, hi: float, digits: int) -> str:
+    """``lo to hi`` with an unbounded end written as a word (never ``inf``)."""
+
+    def one(x: float) -> str:
+        if np.isnan(x):
+            return "undefined"
+        if np.isinf(x):
+            return "unbounded" if x > 0 else "-unbounded"
+        return f"{x:.{digits}g}"
+
+    return f"{one(lo)} to {one(hi)}"
+
+
+def _cluster_title(k: int, c: RootCluster, domain: Domain, funit: str) -> str:
+    """Panel title: the cluster's number, frequency and damping ranges, and what they mean."""
+    f_lo, f_hi = c.frequency_hz
+    z_lo, z_hi = c.damping_ratio
+    if np.isinf(f_hi) and np.isfinite(f_lo):
+        f_text = f"f ≥ {f_lo:.4g} {funit} (unbounded)"
+    else:
+        f_text = f"f {_range_words(f_lo, f_hi, 4)} {funit}"
+    lines = [f"cluster {k}: {f_text}", f"ζ {_range_words(z_lo, z_hi, 3)}"]
+    why = []
+    one = 1.0 if domain == "z" else 0.0
+    if bool(c.contains([one + 0j])[0]):
+        why.append(f"{'z = 1' if domain == 'z' else 's = 0'} (on the stability boundary)")
+    if domain == "z" and np.isinf(f_hi):
+        why.append("z = 0 (where f is unbounded)")
+    if why:
+        lines.append("contains " + " and ".join(why))
+    return "\n".join(lines)
+
+
+def _frequency_order(c: RootCluster) -> tuple[float, float]:
+    """Sort key: the cluster's lowest, then highest natural frequency (NaN last)."""
+    lo, hi = c.frequency_hz
+    return (np.inf if np.isnan(lo) else lo, np.inf if np.isnan(hi) else hi)
+
+
+def _text_inches(text: str, size: str | float) -> float:
+    """Width in inches of ``text`` (its longest line) at font ``size``, as Agg draws it."""
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.font_manager import FontProperties
+
+    renderer = RendererAgg(1, 1, 72)
+    prop = FontProperties(size=size)
+    return max(
+        renderer.get_text_width_height_descent(line, prop, ismath=False)[0] / 72.0
+        for line in text.split("\n")
+    )
+
+
+def _wrap(text: str, width_in: float, size: str | float) -> str:
+    """Wrap ``text`` at spaces into lines at most ``width_in`` wide (a longer word stays)."""
+    out: list[str] = []
+    for part in text.split("\n"):
+        line = ""
+        for word in part.split(" "):
+            trial = f"{line} {word}" if line else word
+            if line and _text_inches(trial, size) > width_in:
+                out.append(line)
+                line = word
+            else:
+                line = trial
+        out.append(line)
+    return "\n".join(out)
+
+
+def _legend_columns(labels: list[str], width_in: float, size: str | float) -> int:
+    """The most legend columns (matplotlib's split into consecutive runs) that fit."""
+    from matplotlib.font_manager import FontProperties
+
+    em = FontProperties(size=size).get_size_in_points() / 72.0
+    widths = [_text_inches(label, size) for label in labels]
+    for ncols in range(len(labels), 1, -1):
+        chunks = np.array_split(np.array(widths), ncols)
+        # handle 2 em + pad 0.8 em per column, 2 em between columns, 0.4 em border each side
+        total = sum(float(c.max()) + 2.8 * em for c in chunks if c.size)
+        total += 2.0 * em * (ncols - 1) + 0.8 * em
+        if total <= width_in:
+            return ncols
+    return 1
+
+
+def _boundary_note(
+    domain: Domain,
+    xl: tuple[float, float],
+    yl: tuple[float, float],
+) -> str | None:
+    """Where the stability boundary is when it is not visible in a panel, else None."""
+    if domain == "z":
+        corners = np.array(
+            [xl[0] + 1j * yl[0], xl[0] + 1j * yl[1], xl[1] + 1j * yl[0], xl[1] + 1j * yl[1]]
+        )
+        near = complex(np.clip(0.0, *xl), np.clip(0.0, *yl))  # view point closest to 0
+        r_min, r_max = abs(near), float(np.max(np.abs(corners)))
+        span = max(xl[1] - xl[0], yl[1] - yl[0])
+        if r_max < 1.0:
+            return "unit circle out of view (|z| < 1 everywhere here)"
+        if r_min > 1.0:
+            return "unit circle out of view (|z| > 1 everywhere here)"
+        if span > 50.0:
+            return "unit circle too small to see at this scale"
+        return None
+    if xl[1] < 0.0:
+        return "imaginary axis out of view (to the right: Re s < 0 here)"
+    if xl[0] > 0.0:
+        return "imaginary axis out of view (to the left: Re s > 0 here)"
+    return None
+
+
 def plot_root_clusters(
     clusters: RootClusters,
     *,
     extra_roots: ArrayLike | None = None,
+    extra_label: str = "given roots",
+    nominal_roots: ArrayLike | None = None,
     upper_half: bool = True,
     separate: bool = True,
     show_loci: bool = True,
     figsize: tuple[float, float] | None = None,
+    title: str | None = None,
+    time_unit: str | None = None,
+    outside_note: str | None = None,
 ) -> Any:
     """Plot the clusters like the paper's Fig. 8; returns a :class:`matplotlib.figure.Figure`.
+
+    Each panel is titled with its cluster's number (in order of increasing frequency, the
+    order of the report's tables) and its natural-frequency and damping ranges, an unbounded
+    end written as a word.  A legend below the panels names every marker; the stability
+    boundary (the unit circle for z, the imaginary axis for s) is drawn where it is in view
+    and a panel says where it is otherwise.  When some of the marked roots lie outside every
+    cluster, the legend says how many.
 
     Parameters
     ----------
     clusters : RootClusters
     extra_roots : array_like of complex, optional
         Roots to mark (e.g. the poles of the realised models ``p^gamma``), drawn as ``*``.
+    extra_label : str
+        Their legend entry.
+    nominal_roots : array_like of complex, optional
+        The nominal model's poles, drawn as ``x`` (the ``+`` are the box-centre member's,
+        which is not the nominal where the box is not centred on it).
     upper_half : bool
         Only clusters reaching the upper half plane (their conjugates are mirror images).
     separate : bool
         One zoomed panel per cluster (as in Fig. 8) instead of one overview.
     show_loci : bool
         Draw the exposed edges' root loci as dots.
+    figsize : (float, float), optional
+        Inches; default 4 x 3.6 per panel (at least 7.2 wide) plus room for the legend.
+    title : str, optional
+        Figure title, wrapped to the figure's width and shown as written (no mathtext).
+    time_unit : str, optional
+        The unit of time: ``"s"`` (frequencies in Hz, s in rad/s) or ``"sample"``
+        (cycles/sample, rad/sample).  Default ``"sample"`` when ``clusters.dt == 1`` (a
+        record without a time base), else ``"s"``.
+    outside_note : str, optional
+        Added to the legend's count of marked roots outside every cluster (say why they may
+        be there), shown only when there are such roots.
 
     Examples
     --------
     >>> from intervalsysid.interval.examples import minimast_standin
     >>> fig = plot_root_clusters(family_root_clusters(minimast_standin()))
-    >>> len(fig.axes)
-    3
+    >>> len(fig.axes), fig.axes[0].get_xlabel()
+    (3, 'Re z')
     """
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
 
+    domain = clusters.domain
+    unit = time_unit or ("sample" if clusters.dt == 1.0 else "s")
+    funit = _frequency_unit(unit)
     sel = [c for c in clusters.clusters if not upper_half or c.polygon.imag.max() >= 0]
+    sel.sort(key=_frequency_order)  # stable: equal keys keep the clusters' order
     extra = None if extra_roots is None else np.asarray(extra_roots, dtype=complex).ravel()
+    nominal = None if nominal_roots is None else np.asarray(nominal_roots, dtype=complex).ravel()
     panels = len(sel) if separate else 1
     cols = min(panels, 3) if panels else 1
     rows = max(1, -(-panels // cols))
-    fig = Figure(figsize=figsize or (4.0 * cols, 3.6 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
-    for ax in axes[panels:]:
-        fig.delaxes(ax)
+    width = figsize[0] if figsize else max(4.0 * cols, 7.2)
+
+    # Legend entries (proxies, so that a marker missing from one panel is still named).
+    boundary = (
+        "unit circle |z| = 1 (stability boundary)"
+        if domain == "z"
+        else "imaginary axis Re s = 0 (stability boundary)"
+    )
+    handles: list[Any] = [
+        Patch(
+            facecolor="C0", alpha=0.25, edgecolor="C0", label="root cluster (outer approximation)"
+        )
+    ]
     loci = (
         np.concatenate([lc.ravel() for lc in clusters.edge_loci])
         if clusters.edge_loci
         else (np.zeros(0, complex))
     )
     loci = loci[np.isfinite(loci)]
+    if show_loci and loci.size:
+        handles.append(
+            Line2D([], [], ls="", marker=".", color="C0", label="root loci of exposed box edges")
+        )
+    handles.append(
+        Line2D(
+            [], [], ls="", marker="+", color="k", markersize=8, label="box-centre member's roots"
+        )
+    )
+    if nominal is not None:
+        handles.append(
+            Line2D(
+                [], [], ls="", marker="x", color="C1", markersize=6, label="nominal model's poles"
+            )
+        )
+    if extra is not None:
+        handles.append(
+            Line2D([], [], ls="", marker="*", color="C3", markersize=7, label=extra_label)
+        )
+    handles.append(Line2D([], [], color="k", linewidth=0.6, label=boundary))
+    notes = []
+    if extra is not None and extra.size:
+        out = int(np.count_nonzero(~clusters.contains(extra)))
+        if out:
+            notes.append(
+                f"{out} of {extra.size} {extra_label} (*) lie outside every cluster"
+                + (f": {outside_note}" if outside_note else ".")
+            )
+    widest = _legend_columns([h.get_label() for h in handles], width - 0.3, "small")
+    legend_rows = -(-len(handles) // widest)
+    ncols = -(-len(handles) // legend_rows)  # as many rows, filled evenly
+    note_text = _wrap("\n".join(notes), width - 0.3, "small") if notes else None
+    note_lines = 0 if note_text is None else note_text.count("\n") + 1
+    title_text = None if title is None else _wrap(title, width - 0.3, "large")
+    title_lines = 0 if title_text is None else title_text.count("\n") + 1
+    height = (
+        figsize[1]
+        if figsize
+        else 3.6 * rows + 0.25 * title_lines + 0.2 * (legend_rows + note_lines) + 0.3
+    )
+    fig = Figure(figsize=(width, height), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
+    for ax in axes[panels:]:
+        fig.delaxes(ax)
     groups = [[c] for c in sel] if separate else [sel]
-    for ax, group in zip(axes, groups, strict=False):
+    for k, (ax, group) in enumerate(zip(axes, groups, strict=False)):
         for c in group:
             ring = np.concatenate([c.polygon, c.polygon[:1]])
             ax.fill(ring.real, ring.imag, color="C0", alpha=0.25, linewidth=0)
@@ -818,36 +1023,68 @@ def plot_root_clusters(
 
         def in_view(
             z: NDArray[np.complex128], xl: tuple[float, float] = xl, yl: tuple[float, float] = yl
-        ) -> NDArray[np.complex128]:
-            ok = (z.real >= xl[0]) & (z.real <= xl[1]) & (z.imag >= yl[0]) & (z.imag <= yl[1])
-            return z[ok]
+        ) -> NDArray[np.bool_]:
+            return (z.real >= xl[0]) & (z.real <= xl[1]) & (z.imag >= yl[0]) & (z.imag <= yl[1])
 
         if show_loci and loci.size:
-            lv = in_view(loci)
+            lv = loci[in_view(loci)]
             ax.plot(lv.real, lv.imag, ".", color="C0", markersize=1.5)
-        cr = in_view(clusters.center_roots)
-        ax.plot(cr.real, cr.imag, "k+", markersize=8, label="centre member")
+        cr = clusters.center_roots[in_view(clusters.center_roots)]
+        ax.plot(cr.real, cr.imag, "k+", markersize=8, zorder=4)
         if extra is not None:
-            ev = in_view(extra)
-            ax.plot(ev.real, ev.imag, "*", color="C3", markersize=5, label="given roots")
-        if clusters.domain == "z":
+            ev = extra[in_view(extra)]
+            ax.plot(ev.real, ev.imag, "*", color="C3", markersize=5)
+        if nominal is not None:
+            nv = nominal[in_view(nominal)]
+            ax.plot(nv.real, nv.imag, "x", color="C1", markersize=6, zorder=4)
+        if domain == "z":
             th = np.linspace(0, 2 * np.pi, 20001)
             circle = np.exp(1j * th)
-            cv = in_view(circle)
-            if cv.size:
+            # Points out of view become gaps (not chords across the panel) and leave the file.
+            cv = np.where(in_view(circle), circle, np.nan)
+            if np.isfinite(cv).any():
                 ax.plot(cv.real, cv.imag, "k-", linewidth=0.6)
         elif xl[0] <= 0.0 <= xl[1]:
             ax.axvline(0.0, color="k", linewidth=0.6)
+        note = _boundary_note(domain, xl, yl)
+        if note:
+            ax.text(
+                0.02,
+                0.02,
+                note,
+                transform=ax.transAxes,
+                fontsize="x-small",
+                color="0.3",
+                ha="left",
+                va="bottom",
+            )
         ax.set_xlim(*xl)
         ax.set_ylim(*yl)
-        ax.set_xlabel("Re")
-        ax.set_ylabel("Im")
+        if domain == "z":
+            ax.set_xlabel("Re z")
+            ax.set_ylabel("Im z")
+        else:
+            ax.set_xlabel(f"Re s (rad/{unit})")
+            ax.set_ylabel(f"Im s (rad/{unit})")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
         ax.grid(True, alpha=0.3)
         if separate and group:
-            c = group[0]
             ax.set_title(
-                f"f {c.frequency_hz[0]:.4g}-{c.frequency_hz[1]:.4g} Hz, "
-                f"ζ {c.damping_ratio[0]:.3g}-{c.damping_ratio[1]:.3g}",
-                fontsize="small",
+                _cluster_title(k + 1, group[0], domain, funit), fontsize="small", parse_math=False
             )
+    legend = fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=ncols,
+        fontsize="small",
+        title=note_text,
+        title_fontsize="small",
+        alignment="left",
+        frameon=False,
+    )
+    if note_text:
+        legend.get_title().set_color("C3")
+    if title_text:
+        fig.suptitle(title_text, parse_math=False)
     return fig

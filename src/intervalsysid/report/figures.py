@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..units import frequency_unit
+
 if TYPE_CHECKING:
     from ..results import QuantifyResult
 
@@ -142,7 +144,7 @@ def error_figure(result: QuantifyResult, actual_response: ArrayLike | None = Non
         label=f"level {result.selection.level:.2g}",
     )
     _shade_ranges(ax, result)
-    ax.set_xlabel("frequency (Hz)")
+    ax.set_xlabel(f"frequency ({frequency_unit(result.spectrum.dt)})")
     ax.set_ylabel("magnitude")
     ax.set_title("Identified model and model error (Figs. 4, 6)")
     ax.grid(True, which="both", alpha=0.3)
@@ -220,6 +222,7 @@ def envelope_figure(result: QuantifyResult, family: str = "discrete_structure2")
     )
     _shade_ranges(fig.axes[0], result)
     fig.axes[0].legend(loc="best", fontsize="small")
+    fig.axes[-1].set_xlabel(f"frequency ({frequency_unit(result.spectrum.dt)})")
     upper = envelope.magnitude_upper
     finite = upper[np.isfinite(upper) & (upper > 0)]
     if finite.size:
@@ -231,12 +234,19 @@ def envelope_figure(result: QuantifyResult, family: str = "discrete_structure2")
 def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") -> Any:
     """Fig. 8 analog: root clusters of each mode with the poles of the realised models.
 
+    The panels go by increasing frequency (the order of the report's cluster tables); the
+    legend names the markers: the realised models' poles ``p^gamma`` (``*``), the nominal
+    model's poles (``x``) and the box-centre member's (``+``).  A calibrated family is not
+    built from the realised models, so the figure says so when some of their poles are
+    outside its clusters.  A record without a time base (``dt = 1``) is labelled in cycles
+    per sample.
+
     Examples
     --------
     >>> from intervalsysid.examples.demo import example_run
     >>> fig = cluster_figure(example_run(), "discrete_structure2")
-    >>> len(fig.axes) >= 3
-    True
+    >>> len(fig.axes) >= 3, fig.axes[0].get_xlabel()
+    (True, 'Re z')
     """
     analysis = result.analysis[family]
     m = result.nominal.order
@@ -248,8 +258,27 @@ def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") 
         p_s0, rows = bilinear_deltas(rows, p0, m, result.nominal.num_degree, result.data.dt)
         p0 = p_s0
     poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:m]]) for dp in rows])
-    fig = analysis.plot_root_clusters(extra_roots=poles)
-    fig.suptitle(
-        f"{family}: root clusters and poles of the realised models (Fig. 8)", parse_math=False
+    why = (
+        "a calibrated family is sized by the bootstrap, not built from the realised models"
+        if family.endswith("calibrated")
+        else None
     )
-    return fig
+    return analysis.plot_root_clusters(
+        extra_roots=poles,
+        extra_label="poles of the realised models p^γ",
+        nominal_roots=np.roots(np.r_[1.0, p0[:m]]),
+        title=f"{family}: root clusters and poles of the realised models (Fig. 8)",
+        time_unit=_time_unit(result.data.dt),
+        outside_note=why,
+    )
+
+
+def _time_unit(dt: float) -> str:
+    """``"sample"`` for a record without a time base (``dt = 1``), else ``"s"``.
+
+    Examples
+    --------
+    >>> _time_unit(1.0), _time_unit(0.02)
+    ('sample', 's')
+    """
+    return "s" if frequency_unit(dt) == "Hz" else "sample"

@@ -14,7 +14,60 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..units import frequency_unit
+
 __all__ = ["render_report", "write_report"]
+
+_MARGIN_NOTE = (
+    "The margin is the largest factor by which the parameter box can be scaled about the "
+    "nominal model with the verdict still holding: above 1 the box is robustly stable with "
+    "room to spare; below 1 the box itself is not robustly stable."
+)
+"""The stability margin in words; the multi-channel report (:mod:`.mimo`) has the same."""
+
+# What a reader needs to interpret each table and figure, shown beside it: (term, text).
+_DEFINITIONS = {
+    "margin": (
+        "Stability margin",
+        _MARGIN_NOTE + " So a verdict and a margin below 1 do not contradict each other: \u201cnot "
+        "robustly stable (margin 0.875)\u201d means that the box scaled about the nominal "
+        "model by any factor below 0.875 is robustly stable, and the box itself (factor 1) "
+        "is not. A margin shown as unbounded means no scaling up to a million destabilises "
+        "the family.",
+    ),
+    "envelope": (
+        "Envelope",
+        "At each frequency, the range of |G| over every member of the "
+        "family (the shaded band between min|G| and max|G|); widened by the nonparametric bound "
+        "|\u0394G| it gives the lines max|G| + |\u0394G| and min|G| \u2212 |\u0394G|, which "
+        "should hold the estimated spectrum |ghat|. \u201cUnbounded points\u201d are "
+        "frequencies where some member has a pole on the unit circle at that very "
+        "frequency, so that max|G| is infinite there.",
+    ),
+    "clusters": (
+        "Root cluster",
+        "A connected region of the complex plane where some member of "
+        "the family has a pole (the roots of the denominator over the whole parameter box), "
+        "drawn filled as an outer approximation; its frequency and damping ranges are those of "
+        "the poles it holds. A cluster reaching past the unit circle (z) or the imaginary axis "
+        "(s) holds unstable members (damping ratio below 0). Clusters are numbered by "
+        "increasing frequency, as the figure's panels; their conjugate mirror images are left "
+        "out.",
+    ),
+    "nonparametric": (
+        "Nonparametric bound",
+        "The additive uncertainty |\u0394G| that covers "
+        "the model error |g_e| at the frequencies outside the parametric ranges (where the "
+        "interval family does not account for it); the model set is the interval family plus "
+        "any error of magnitude at most |\u0394G|.",
+    ),
+}
+
+
+def _definition(key: str) -> str:
+    term, text = _DEFINITIONS[key]
+    return f'<p class="def"><b>{html.escape(term)}.</b> {html.escape(text)}</p>'
+
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; color: #222;
@@ -28,6 +81,8 @@ th { background: #f3f3f3; } td.l, th.l { text-align: left; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #555; }
 code { background: #f5f5f5; padding: 0 0.2em; }
+p.def { font-size: 0.9em; color: #444; background: #f7f9fc; border-left: 3px solid #9ab;
+        padding: 0.3em 0.8em; }
 """
 
 
@@ -108,10 +163,20 @@ def render_report(
     data = record.get("data", {})
     title = f"intervalsysid {record.get('command', '')}: {data.get('source') or ''}"
     out.append(f"<h1>{html.escape(title)}</h1>")
+    dt = data.get("dt")
+    fu = frequency_unit(dt) if isinstance(dt, (int, float)) else "Hz"
+    per_sample = fu != "Hz"
     out.append(
         "<p>"
         + _fmt(data.get("samples"))
-        + f" samples at dt = {_fmt(data.get('dt'))} s; inputs "
+        + (
+            " samples at dt = 1, taken as a record without a time base (one sample is the "
+            "unit of time): every frequency in this report is in cycles/sample (Hz only if "
+            "the samples are 1 s apart)"
+            if per_sample
+            else f" samples at dt = {_fmt(dt)} s"
+        )
+        + "; inputs "
         + html.escape(", ".join(data.get("inputs", [])))
         + "; outputs "
         + html.escape(", ".join(data.get("outputs", [])))
@@ -137,7 +202,7 @@ def render_report(
         )
         out.append(
             _table(
-                ["mode", "frequency (Hz)", "damping ratio", "|z|", "EMAC", "MSV"],
+                ["mode", f"frequency ({fu})", "damping ratio", "|z|", "EMAC", "MSV"],
                 (
                     [
                         k + 1,
@@ -170,7 +235,7 @@ def render_report(
         )
         out.append(
             _table(
-                ["range (Hz)", "points", "mode (Hz)", "source"],
+                [f"range ({fu})", "points", f"mode ({fu})", "source"],
                 (
                     [
                         _Raw(f"{r['lo_hz']:.4g} &ndash; {r['hi_hz']:.4g}"),
@@ -211,7 +276,7 @@ def render_report(
             out.append("<h3>Structure 3: modal intervals</h3>")
             out.append(
                 _table(
-                    ["mode", "frequency (Hz)", "damping ratio", "a intervals", "b intervals"],
+                    ["mode", f"frequency ({fu})", "damping ratio", "a intervals", "b intervals"],
                     (
                         [
                             k + 1,
@@ -238,12 +303,13 @@ def render_report(
             f"frequencies outside the parametric ranges"
             + (
                 f"; not at {len(npb['uncovered_frequency_hz'])} of them "
-                f"(e.g. {', '.join(_fmt(f, 4) for f in npb['uncovered_frequency_hz'][:8])} Hz)"
+                f"(e.g. {', '.join(_fmt(f, 4) for f in npb['uncovered_frequency_hz'][:8])} {fu})"
                 if npb["uncovered_frequency_hz"]
                 else ""
             )
             + ".</p>"
         )
+        out.append(_definition("nonparametric"))
     analysis = record.get("analysis")
     if analysis:
         out.append("<h2>Analysis of the families</h2>")
@@ -273,7 +339,7 @@ def render_report(
                     name,
                     _verdict(st["robustly_stable"], "robustly stable", "not robustly stable"),
                     st["method"],
-                    st["margin"],
+                    _margin(st["margin"]),
                     len(an["root_clusters"]),
                     an["envelope"].get(
                         "unbounded_points", len(an["envelope"].get("unbounded_frequency_hz", []))
@@ -288,7 +354,7 @@ def render_report(
                     "family",
                     "stability",
                     "method",
-                    "margin",
+                    "stability margin",
                     "clusters",
                     "unbounded points",
                     "|ghat| inside envelope + |ΔG|",
@@ -297,25 +363,24 @@ def render_report(
                 rows,
             )
         )
-        for name in analysis:
-            if name.startswith("discrete"):
-                out.append(_figure(figs.get(f"envelope_{name}"), f"{name}: envelopes (Fig. 7)"))
-        for name in analysis:
-            if "skipped" in analysis[name]:
-                continue
+        out.append(_definition("margin"))
+        envelopes = [
+            _figure(figs.get(f"envelope_{name}"), f"{name}: envelopes (Fig. 7)")
+            for name in analysis
+            if name.startswith("discrete")
+        ]
+        if any(envelopes):
+            out.append(_definition("envelope"))
+            out += envelopes
+        shown = [n for n in analysis if "skipped" not in analysis[n]]
+        if shown:
+            out.append(_definition("clusters"))
+        for name in shown:
             out.append(_figure(figs.get(f"clusters_{name}"), f"{name}: root clusters (Fig. 8)"))
-            clusters = analysis[name]["root_clusters"]
-            upper = [c for c in clusters if max(p[1] for p in c["polygon"]) >= 0]
-            if upper:
-                out.append(
-                    _table(
-                        [f"{name} cluster", "frequency (Hz)", "damping ratio"],
-                        (
-                            [k + 1, _range(c["frequency_hz"]), _range(c["damping_ratio"])]
-                            for k, c in enumerate(upper)
-                        ),
-                    )
-                )
+            domain = (record.get("families") or {}).get(name, {}).get("domain")
+            if domain not in ("z", "s"):
+                domain = "s" if name.startswith("continuous") else "z"
+            out.append(_cluster_table(name, analysis[name]["root_clusters"], fu, domain))
     if bench.get("membership"):
         out.append("<h2>Benchmark: is the actual system inside?</h2>")
         out.append(
@@ -336,7 +401,9 @@ def render_report(
     used = record.get("settings_used") or record.get("settings")
     if used:
         out.append("<h2>Settings used</h2>")
-        out.append(_table(["setting", "value"], ([k, v] for k, v in used.items()), left=2))
+        out.append(
+            _table(["setting", "value"], _settings_rows(used, record.get("selected")), left=2)
+        )
     body = "\n".join(x for x in out if x)
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
@@ -349,6 +416,90 @@ def _range(r: Sequence[float] | None, digits: int = 5) -> _Raw:
     if not r:
         return _Raw("&ndash;")
     return _Raw(f"{_fmt(r[0], digits)} &ndash; {_fmt(r[1], digits)}")
+
+
+def _margin(value: float | None) -> Any:
+    """The stability margin; JSON null (no destabilising scaling up to 1e6) in words."""
+    if value is None:
+        return "unbounded"
+    return value
+
+
+def _order_key(cluster: Mapping[str, Any]) -> tuple[float, float]:
+    """Increasing frequency, as the panels of the root-cluster figure (null: unbounded)."""
+    lo, hi = cluster["frequency_hz"]
+    return (math.inf if lo is None else lo, math.inf if hi is None else hi)
+
+
+def _cluster_table(
+    name: str, clusters: Sequence[Mapping[str, Any]], fu: str, domain: str = "z"
+) -> str:
+    """The clusters in the upper half plane, by increasing frequency, ranges in words.
+
+    A frequency range from 0 means the cluster holds ``z = 1`` (``s = 0``), on the stability
+    boundary; an unbounded one (JSON null) that it holds ``z = 0``, where ``s = log(z) / dt``
+    runs off to minus infinity.
+    """
+    boundary = "z = 1" if domain == "z" else "s = 0"
+    upper = sorted((c for c in clusters if max(p[1] for p in c["polygon"]) >= 0), key=_order_key)
+    if not upper:
+        return ""
+    rows = []
+    for k, c in enumerate(upper):
+        f_lo, f_hi = c["frequency_hz"]
+        z_lo, z_hi = c["damping_ratio"]
+        notes = []
+        if f_lo == 0:
+            notes.append(
+                f"holds {boundary}, on the stability boundary: frequency down to 0 and every "
+                "damping ratio from -1 to 1"
+            )
+        if f_hi is None and f_lo is not None and domain == "z":
+            notes.append(
+                "holds z = 0 (a pole at the origin, where the natural frequency is unbounded)"
+            )
+        if z_lo is not None and z_lo < 0 and f_lo != 0:
+            notes.append("damping below 0: holds unstable members")
+        rows.append(
+            [
+                k + 1,
+                _words_range(f_lo, f_hi, "frequency"),
+                _words_range(z_lo, z_hi, "damping"),
+                "; ".join(notes),
+            ]
+        )
+    return _table([f"{name} cluster", f"frequency ({fu})", "damping ratio", "note"], rows)
+
+
+def _words_range(lo: float | None, hi: float | None, what: str) -> _Raw:
+    """``lo – hi``, an end that JSON stores as null written as a word."""
+    if lo is None and hi is None:
+        return _Raw(f"undefined (no finite {what} in the cluster)")
+    if hi is None:
+        return _Raw(f"{_fmt(lo)} &ndash; unbounded")
+    if lo is None:
+        return _Raw(f"unbounded &ndash; {_fmt(hi)}")
+    return _Raw(f"{_fmt(lo)} &ndash; {_fmt(hi)}")
+
+
+def _settings_rows(
+    used: Mapping[str, Any], selected: Mapping[str, Any] | None
+) -> Iterable[list[Any]]:
+    """The settings as given, except how the ranges were chosen: the method actually used.
+
+    ``auto_ranges`` records whether ``--auto-ranges`` was given; without ``--ranges`` the
+    ranges are chosen automatically all the same, and the table says so.
+    """
+    method = (selected or {}).get("method")
+    for key, value in used.items():
+        if key == "auto_ranges" and method is not None:
+            if method == "auto":
+                value = "yes (--auto-ranges)" if value else "yes (the default: no --ranges given)"
+            else:
+                value = "no (--ranges given)"
+        elif key == "ranges" and value is None and method == "auto":
+            value = "none given (chosen around the identified modes)"
+        yield [key, value]
 
 
 def _poly_text(tf: Mapping[str, Any]) -> str:
@@ -408,14 +559,10 @@ def _tables_1_to_3(record: Mapping[str, Any], bench: Mapping[str, Any]) -> str:
 def _side_by_side(
     record: Mapping[str, Any], bench: Mapping[str, Any], study: Mapping[str, Any] | None
 ) -> str:
-    """Structure 1, structure 2 and the calibrated family next to each other."""
+    """Every family next to each other: discrete and continuous, analysed or not."""
     analysis = record.get("analysis") or {}
     check = record.get("envelope_check") or {}
-    names = [
-        n
-        for n in ("discrete_structure1", "discrete_structure2", "discrete_calibrated")
-        if n in analysis and "skipped" not in analysis[n]
-    ]
+    names = list(analysis)
     if not names:
         return ""
     membership = bench.get("membership") or {}
@@ -431,12 +578,19 @@ def _side_by_side(
         header += ["actual parameters inside (this run)", "true |g| inside (this run)"]
     rows = []
     for n in names:
+        if "skipped" in analysis[n]:
+            rows.append(
+                [n, _Raw('<span class="bad">not analysed</span>'), None, None, None]
+                + ([None, None] if membership else [])
+            )
+            continue
         st = analysis[n]["stability"]
+        width = check.get(n, {}).get("median_width")
         row: list[Any] = [
             n,
-            check.get(n, {}).get("median_width"),
+            "unbounded" if n in check and width is None else width,
             st["robustly_stable"],
-            st["margin"],
+            _margin(st["margin"]),
             None if n not in check else f"{100 * check[n]['fraction']:.1f} %",
         ]
         if membership:
@@ -446,6 +600,12 @@ def _side_by_side(
             ]
         rows.append(row)
     out = ["<h2>Families side by side</h2>", _table(header, rows)]
+    if any(n not in check for n in names):
+        out.append(
+            "<p>The envelope columns are for the discrete families, whose envelopes are on "
+            "the DFT grid of |ghat|; a continuous family is analysed on its own frequency "
+            "grid (&ndash;).</p>"
+        )
     cal = record.get("calibration") or {}
     if "discrete_calibrated" in cal:
         c = cal["discrete_calibrated"]

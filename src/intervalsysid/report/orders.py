@@ -28,7 +28,18 @@ _STYLE = {
 
 def stabilization_figure(diagram: Any) -> Any:
     """Poles of every order against their frequency, with the stable columns and the
-    suggested order, beside the Hankel singular values."""
+    suggested order, beside the Hankel singular values.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import robot_arm_path
+    >>> from intervalsysid.data import load_data
+    >>> from intervalsysid.identify.orders import stabilization_diagram
+    >>> data = load_data(robot_arm_path(), inputs="robot_arm_dat:1",
+    ...                  outputs="robot_arm_dat:2", dt=1)
+    >>> stabilization_figure(stabilization_diagram(data)).axes[0].get_xlabel()
+    'natural frequency (cycles/sample)'
+    """
     from matplotlib.figure import Figure
 
     unit = diagram.frequency_unit
