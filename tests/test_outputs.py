@@ -375,13 +375,22 @@ def _writing(tmp_path: Path, name: str):
 def test_a_signal_during_a_run_leaves_the_previous_result(tmp_path, sig, code, message):
     out = tmp_path / "run"
     _result(out, '{"previous": true}')
-    proc = _cli("demo", "minimast", "--bootstrap", "0", "--out", out, "--force", "-q")
-    # Interrupt while the outputs are being written into the temporary folder (the figure
-    # workers are drawing then).
-    _wait_for(_writing(tmp_path, "run"), proc, "writing the outputs")
-    time.sleep(0.2)
+    # With the bootstrap the run draws nine figures (five without), in two workers: the
+    # writing lasts seconds, not a fraction of one, even on an idle machine.
+    proc = _cli(
+        "demo", "minimast", "--bootstrap", "20", "--jobs", "2", "--out", out, "--force", "-q"
+    )
+    # Interrupt while the outputs are being written into the temporary folder: wait for
+    # that state (the folder, and the figure workers drawing into it), not for a time, and
+    # signal at once, so that the signal lands before the first figures are done.
+    _wait_for(
+        lambda: _writing(tmp_path, "run")() and _children(proc.pid),
+        proc,
+        "writing the outputs",
+        timeout=300,
+    )
     os.kill(proc.pid, sig)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=300)
     assert proc.returncode == code, err
     assert err.strip().splitlines()[-1] == message
     assert "Traceback" not in err

@@ -23,7 +23,7 @@ _MARGIN_NOTE = (
     "nominal model with the verdict still holding: above 1 the box is robustly stable with "
     "room to spare; below 1 the box itself is not robustly stable."
 )
-"""The stability margin in words; the multi-channel report (:mod:`.mimo`) has the same."""
+"""The stability margin in words (the multi-channel report, :mod:`.mimo`, uses it too)."""
 
 # What a reader needs to interpret each table and figure, shown beside it: (term, text).
 _DEFINITIONS = {

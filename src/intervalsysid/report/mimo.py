@@ -41,6 +41,7 @@ from ..errors import InputError
 from ..interval.mimo_analysis import channel_envelopes, widened
 from ..jsonutil import float_list, float_or_none
 from .figures import save_figure
+from .html import _MARGIN_NOTE  # one text for both reports
 
 if TYPE_CHECKING:
     from ..interval.mimo import MIMOFamily
@@ -955,11 +956,6 @@ def write_mimo_figures(
 
 
 # ---------------------------------------------------------------------------- report.html
-_MARGIN_NOTE = (
-    "The margin is the largest factor by which the parameter box can be scaled about the "
-    "nominal model with the verdict still holding: above 1 the box is robustly stable with "
-    "room to spare; below 1 the box itself is not robustly stable."
-)
 
 
 def _e(text: Any) -> str:
