@@ -1028,7 +1028,8 @@ def plot_root_clusters(
 
         if show_loci and loci.size:
             lv = loci[in_view(loci)]
-            ax.plot(lv.real, lv.imag, ".", color="C0", markersize=1.5)
+            # Thousands of dots: one raster layer in an SVG (about 0.8 MB as vectors).
+            ax.plot(lv.real, lv.imag, ".", color="C0", markersize=1.5, rasterized=True)
         cr = clusters.center_roots[in_view(clusters.center_roots)]
         ax.plot(cr.real, cr.imag, "k+", markersize=8, zorder=4)
         if extra is not None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -125,10 +126,25 @@ def _table(
     )
 
 
+def _inline_png(path: Path) -> bytes:
+    """The PNG of ``path`` with a palette of 128 colours (no dithering): a third of the size
+    of the figure file, so that a report of nine figures stays under 1 MB (the PNG and SVG
+    files beside it keep every colour)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        pal = im.convert("RGB").quantize(
+            colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        )
+    out = io.BytesIO()
+    pal.save(out, format="PNG", compress_level=6)
+    return out.getvalue()
+
+
 def _figure(path: Path | None, caption: str) -> str:
     if path is None or not Path(path).exists():
         return ""
-    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    data = base64.b64encode(_inline_png(Path(path))).decode("ascii")
     return (
         f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(caption)}">'
         f"<figcaption>{html.escape(caption)}</figcaption></figure>"
