@@ -33,7 +33,13 @@ def test_demo_writes_data_and_result(run_cli, tmp_path):
     assert "Identified modes" in r.out and "Simulation fit" in r.out
     names = {p.name for p in out.iterdir()}
     assert {"data.csv", "result.json", "report.html", "model.mat", "settings.toml"} <= names
-    for fig in ("error", "noise", "envelope_discrete_structure2", "clusters_discrete_structure2"):
+    for fig in (
+        "error",
+        "fit",
+        "noise",
+        "envelope_discrete_structure2",
+        "clusters_discrete_structure2",
+    ):
         assert {f"{fig}.png", f"{fig}.svg"} <= names
     rec = json.loads((out / "result.json").read_text())
     assert rec["schema"].startswith("intervalsysid.result/")

@@ -40,7 +40,9 @@ def test_report_is_self_contained(demo_dir):
     assert text.startswith("<!DOCTYPE html>")
     # nothing is fetched: every image is inline and there are no external links or scripts
     assert "http://" not in text and "https://" not in text and "<script" not in text
-    assert text.count('src="data:image/png;base64,') == 9
+    assert (
+        text.count('src="data:image/png;base64,') == 10
+    )  # with the measured-against-simulated output
     for heading in (
         "Nominal model",
         "Interval models",
@@ -190,7 +192,7 @@ def test_report_renders_in_headless_chromium(demo_dir, tmp_path):
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.alt])"
         )
-        assert len(images) == 9
+        assert len(images) == 10
         assert all(done and width > 0 for done, width, _ in images), images
         tables = driver.execute_script("return document.querySelectorAll('table').length")
         assert tables >= 8
@@ -433,3 +435,13 @@ def test_families_side_by_side_lists_every_family(demo_dir):
     side = text.split("<h2>Families side by side</h2>")[1].split("</table>")[0]
     for name in rec["analysis"]:
         assert f'<td class="l">{name}</td>' in side, name
+
+
+def test_the_report_shows_the_measured_against_the_simulated_output(demo_dir):
+    # The fit figure: both curves, the fit and the cross-validated fit in its title.
+    text = (demo_dir / "report.html").read_text()
+    assert "Measured output and the nominal model&#x27;s simulated output" in text or (
+        "Measured output and the nominal model's simulated output" in text
+    )
+    assert "cross-validated fit (identified on the first 70 %" in text
+    assert (demo_dir / "fit.png").exists() and (demo_dir / "fit.svg").exists()

@@ -337,7 +337,7 @@ def figure_count(result: QuantifyResult, benchmark: DemoRun | None = None) -> in
     --------
     >>> from intervalsysid.examples.demo import example_run
     >>> figure_count(example_run())
-    5
+    6
     """
     from .multichannel import MultichannelResult
     from .report.run import figure_jobs

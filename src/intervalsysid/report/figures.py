@@ -23,6 +23,7 @@ __all__ = [
     "cluster_figure",
     "envelope_figure",
     "error_figure",
+    "fit_figure",
     "noise_figure",
     "save_figure",
 ]
@@ -149,6 +150,39 @@ def error_figure(result: QuantifyResult, actual_response: ArrayLike | None = Non
     ax.set_title("Identified model and model error (Figs. 4, 6)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def fit_figure(result: QuantifyResult) -> Any:
+    """The measured output against the nominal model's simulated one (zero initial state,
+    as the fit is scored), over the record: what the fit percentage means.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> fig = fit_figure(example_run())
+    >>> fig.axes[0].get_title()[:33], [t.get_text() for t in fig.axes[0].get_legend().texts]
+    ('Measured and simulated output (fi', ['measured y', 'simulated by the nominal model'])
+    """
+    ident = result.identified
+    data = ident.data
+    y = data.y[:, 0]
+    yhat = y - result.spectrum.y_e  # y_e = y - yhat (Eq. 8)
+    t = np.arange(data.samples) * data.dt
+    unit = "samples" if frequency_unit(data.dt) != "Hz" else "s"
+    t, y, yhat = _decimate(t, y, yhat)
+    fig, axes = _figure(size=(8.0, 3.6))
+    ax = axes[0, 0]
+    ax.plot(t, y, "k-", lw=0.6, label="measured y")
+    ax.plot(t, yhat, "C0-", lw=0.8, alpha=0.85, label="simulated by the nominal model")
+    cv = ident.cross_validated_fit
+    title = f"Measured and simulated output (fit {ident.fit_percent[0]:.1f} %"
+    title += ")" if cv is None else f", cross-validated {cv[0]:.1f} %)"
+    ax.set_title(title)
+    ax.set_xlabel(f"time ({unit})")
+    ax.set_ylabel(data.output_names[0] if data.output_names else "y")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize="small")
     return fig
 
 

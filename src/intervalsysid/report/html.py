@@ -212,6 +212,12 @@ def render_report(
             f"order {nom['observer_order']}, ERA Hankel {nom['hankel_shape'][0]} x "
             f"{nom['hankel_shape'][1]} blocks; simulation fit "
             + ", ".join(f"{_fmt(f, 4)} %" for f in fits)
+            + (
+                "; cross-validated fit (identified on the first 70 %, validated on the rest) "
+                + ", ".join(f"{_fmt(f, 4)} %" for f in record["fit_percent_cross_validated"])
+                if record.get("fit_percent_cross_validated")
+                else ""
+            )
             + "; "
             + _verdict(nom.get("stable"), "stable", "unstable")
             + ".</p>"
@@ -231,6 +237,9 @@ def render_report(
                     for k, md in enumerate(nom.get("modes", []))
                 ),
             )
+        )
+        out.append(
+            _figure(figs.get("fit"), "Measured output and the nominal model's simulated output")
         )
         hsv = nom.get("hankel_singular_values", [])[: 2 * nom["order"] + 2]
         out.append(

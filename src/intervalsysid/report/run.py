@@ -8,7 +8,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..parallel import default_jobs, process_pool, run_tasks, worker_state
-from .figures import cluster_figure, envelope_figure, error_figure, noise_figure, save_figure
+from .figures import (
+    cluster_figure,
+    envelope_figure,
+    error_figure,
+    fit_figure,
+    noise_figure,
+    save_figure,
+)
 
 if TYPE_CHECKING:
     from ..results import QuantifyResult
@@ -19,7 +26,8 @@ __all__ = ["figure_jobs", "write_run_figures"]
 def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None) -> list[str]:
     """The names of a run's figures, in the order they are drawn.
 
-    ``error`` (Figs. 4, 6), ``noise`` (Fig. 5, with a benchmark), ``envelope_<family>`` for
+    ``error`` (Figs. 4, 6), ``fit`` (the measured against the simulated output),
+    ``noise`` (Fig. 5, with a benchmark), ``envelope_<family>`` for
     the discrete families (Fig. 7), ``clusters_<family>`` for structure 2 and the
     calibrated families (Fig. 8; the structure-1 clusters are in the record and the
     report's tables).
@@ -28,10 +36,10 @@ def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None)
     --------
     >>> from intervalsysid.examples.demo import example_run
     >>> figure_jobs(example_run())  # doctest: +NORMALIZE_WHITESPACE
-    ['error', 'envelope_discrete_structure1', 'envelope_discrete_structure2',
+    ['error', 'fit', 'envelope_discrete_structure1', 'envelope_discrete_structure2',
      'clusters_discrete_structure2', 'clusters_continuous_structure2']
     """
-    names = ["error"]
+    names = ["error", "fit"]
     if benchmark and "noise" in benchmark:
         names.append("noise")
     names += [f"envelope_{n}" for n in result.analysis if n.startswith("discrete")]
@@ -46,6 +54,8 @@ def draw_figure(
     bench = benchmark or {}
     if name == "error":
         fig = error_figure(result, bench.get("actual_response"))
+    elif name == "fit":
+        fig = fit_figure(result)
     elif name == "noise":
         fig = noise_figure(result.spectrum.frequency_hz, *bench["noise"])
     elif name.startswith("envelope_"):
