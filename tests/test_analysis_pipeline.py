@@ -140,6 +140,7 @@ def test_a_family_that_is_not_robustly_stable_says_why_and_what_to_do():
     assert "moved there mostly by coordinate" in s2 and "narrow the ranges" in s2
     assert "its box would have to shrink to" in s2
     ex = res.analysis["discrete_structure2"].stability.explanation
-    assert ex["mode"]["frequency_hz"] == pytest.approx(0.3386, abs=1e-3)
+    # The second mode (the third, 0.339, is outside the sweep's band and has no range).
+    assert ex["mode"]["frequency_hz"] == pytest.approx(0.1267, abs=1e-3)
     s1 = next(w for w in said if w.startswith("discrete_structure1"))
     assert "structure 2 or the calibrated family" in s1

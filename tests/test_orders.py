@@ -139,3 +139,14 @@ def test_a_bad_order_is_one_line(run_cli, tmp_path):
     r = run_cli("identify", data, "--dt", "0.02", "--order", "six", "--out", tmp_path / "i")
     assert r.code == 2 and r.err.startswith("error: ") and "'auto'" in r.err
     assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "i").exists()
+
+
+def test_order_auto_in_a_settings_file(run_cli, tmp_path):
+    data = tmp_path / "mm.csv"
+    write_csv(data, minimast.generate(seed=2).data)
+    cfg = tmp_path / "s.toml"
+    cfg.write_text('order = "auto"\ndt = 0.02\n')
+    r = run_cli("identify", data, "--config", cfg, "--out", tmp_path / "i", "-q")
+    assert r.code == 0, r.err
+    rec = json.loads((tmp_path / "i" / "result.json").read_text())
+    assert rec["nominal"]["order"] == 6 and "order_selection" in rec

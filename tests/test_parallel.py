@@ -103,3 +103,20 @@ def test_run_tasks_keeps_the_task_order():
             k * k for k in range(10)
         ]
     assert [list(r) for r in parallel.chunks(7, 3)] == [[0, 1, 2], [3, 4], [5, 6]]
+
+
+def test_stop_pool_ends_the_workers_without_waiting_for_their_work():
+    # What an interrupt does to a pool: the running task is not waited for, the worker ends.
+    import time
+
+    from intervalsysid.parallel import process_pool, stop_pool
+
+    pool = process_pool(1)
+    fut = pool.submit(time.sleep, 600)
+    queued = pool.submit(abs, -1)
+    while not fut.running():
+        time.sleep(0.01)
+    procs = list(pool._processes.values())
+    stop_pool(pool)
+    assert procs and not any(p.is_alive() for p in procs)
+    assert queued.cancelled() or queued.done()

@@ -110,7 +110,9 @@ def _param_kind(p: click.Parameter) -> Any:
         return bool
     t = p.type
     if isinstance(t, _OrderType):
-        return None  # an integer or "auto": the option's own conversion checks it
+        from .config import ORDER_KIND
+
+        return ORDER_KIND
     if isinstance(t, click.Choice):
         return tuple(t.choices)
     if isinstance(t, click.types.IntParamType):

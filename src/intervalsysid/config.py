@@ -83,6 +83,9 @@ def _ranges_text(value: Any, where: str) -> str:
 
 _KIND_NAMES = {bool: "a boolean", int: "an integer", float: "a number", str: "a string"}
 
+ORDER_KIND = "order"
+"""The kind of ``--order`` where it also takes ``auto`` (``identify``, ``run``)."""
+
 
 def _type_name(value: Any) -> str:
     if isinstance(value, bool):
@@ -126,6 +129,13 @@ def _check_kind(key: str, value: Any, kind: Any, multiple: bool, source: str) ->
         choices = ", ".join(f'"{c}"' for c in kind)
         raise InputError(
             f"setting '{key}' in '{source}' must be one of {choices}, got {_shown(value)}"
+        )
+    if kind == ORDER_KIND:  # an integer, or "auto" (the stabilisation diagram's order)
+        if value == "auto" or (isinstance(value, int) and not isinstance(value, bool)):
+            return
+        raise InputError(
+            f"setting '{key}' in '{source}' must be an integer, got {_type_name(value)} "
+            f'({_shown(value)}): fix the value (or order = "auto")'
         )
     if kind is int:
         ok = isinstance(value, int) and not isinstance(value, bool)

@@ -36,7 +36,7 @@ from .families.matrix import (
 )
 from .identify.bootstrap import bootstrap_nominal
 from .interval.mimo import MIMOFamily
-from .parallel import default_jobs, process_pool
+from .parallel import default_jobs, process_pool, stop_pool
 from .realize.matrix import matrix_realization_problem, realize_matrix_points
 from .selection import Selection, choose_frequencies, default_level
 from .settings import IdentifySettings, UncertaintySettings
@@ -488,6 +488,8 @@ def quantify_multichannel(
                     analysis = analyses.results(progress)
         except BaseException:
             analyses.cancel()
+            if own_pool and pool is not None:
+                stop_pool(pool)  # an interrupt or a failure: do not wait for the workers
             raise
     if analysis is not None:
         from .analysis import not_robust_warning

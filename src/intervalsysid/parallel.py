@@ -33,6 +33,7 @@ __all__ = [
     "process_pool",
     "run_tasks",
     "start_method",
+    "stop_pool",
     "worker_state",
 ]
 
@@ -142,6 +143,30 @@ def process_pool(workers: int, state: dict[str, Any] | None = None) -> ProcessPo
     )
 
 
+def stop_pool(pool: Executor) -> None:
+    """Stop ``pool`` at once after an interrupt or a failure: queued tasks are dropped and, for
+    a process pool, its workers terminated (their work is discarded with the run's
+    temporary folder).
+
+    Waiting for the workers instead can hang: a signal that lands while the pool is still
+    starting (inside ``submit``) leaves workers that no manager thread will ever stop.
+
+    Examples
+    --------
+    >>> pool = process_pool(1)
+    >>> _ = pool.submit(abs, -1)
+    >>> stop_pool(pool)
+    """
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # gone after shutdown
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=5)
+
+
 def run_tasks(
     fn: Callable[..., T],
     tasks: Sequence[tuple[Any, ...]],
@@ -167,8 +192,9 @@ def run_tasks(
             if progress is not None:
                 progress(k + 1)
         return out
-    futures: list[Future[T]] = [executor.submit(fn, *task) for task in tasks]
+    futures: list[Future[T]] = []
     try:
+        futures.extend(executor.submit(fn, *task) for task in tasks)
         for k, _ in enumerate(as_completed(futures)):
             if progress is not None:
                 progress(k + 1)

@@ -389,7 +389,7 @@ def test_open_loop_result_layout():
     )
     res = family_stability(fam)
     d = res.to_dict()
-    assert set(d) == {"robustly_stable", "method", "margin", "destabilizing_member"}
+    assert set(d) == {"robustly_stable", "method", "margin", "destabilizing_member", "explanation"}
     assert d["robustly_stable"] is False and d["margin"] == pytest.approx(0.5)
     member = d["destabilizing_member"]
     assert member["numerator"] == [0.5]  # nearest to 0 in the numerator box

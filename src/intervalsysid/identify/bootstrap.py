@@ -30,7 +30,7 @@ from threadpoolctl import threadpool_limits
 
 from ..data import IOData
 from ..errors import InputError
-from ..parallel import chunks, default_jobs, process_pool, worker_state
+from ..parallel import chunks, default_jobs, process_pool, stop_pool, worker_state
 from .nominal import NominalModel, identify_nominal, response_with_initial_state
 
 __all__ = [
@@ -412,8 +412,9 @@ def bootstrap_nominal(
     results: list[DrawResult] = []
     if executor is not None:
         # Any executor (threads, processes, a cluster): the state travels with each task.
-        futures = [executor.submit(draw_range, state, r) for r in tasks]
+        futures = []
         try:
+            futures.extend(executor.submit(draw_range, state, r) for r in tasks)
             for f in as_completed(futures):
                 results.extend(step(f.result()))
         except BaseException:
@@ -424,12 +425,12 @@ def bootstrap_nominal(
     elif n_jobs > 1:
         # A pool of our own: the state reaches each worker once, through its initializer.
         with process_pool(n_jobs, {"bootstrap": state}) as pool:
-            futures = [pool.submit(draw_range, None, r) for r in tasks]
             try:
+                futures = [pool.submit(draw_range, None, r) for r in tasks]
                 for f in as_completed(futures):
                     results.extend(step(f.result()))
             except BaseException:
-                pool.shutdown(wait=True, cancel_futures=True)
+                stop_pool(pool)  # even while the pool starts: never wait for its workers
                 raise
     else:
         for r in tasks:

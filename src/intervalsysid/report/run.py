@@ -7,7 +7,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..parallel import default_jobs, process_pool, run_tasks, worker_state
+from ..parallel import default_jobs, process_pool, run_tasks, stop_pool, worker_state
 from .figures import (
     cluster_figure,
     envelope_figure,
@@ -122,13 +122,13 @@ def write_run_figures(
     if workers > 1:
         state = {"result": result, "benchmark": benchmark, "folder": folder}
         with process_pool(workers, {"figures": state}) as pool:
-            futures = [pool.submit(_draw_in_worker, name) for name in names]
             try:
+                futures = [pool.submit(_draw_in_worker, name) for name in names]
                 for f in futures:
                     step(f.result())
             except BaseException:
-                # Ctrl-C or a failure: drop the queued figures, let the running ones end.
-                pool.shutdown(wait=True, cancel_futures=True)
+                # Ctrl-C or a failure (even while the pool starts): stop it at once.
+                stop_pool(pool)
                 raise
         return out
     for name in names:
