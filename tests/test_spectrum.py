@@ -107,3 +107,17 @@ def test_a_swept_sine_is_informative_only_in_its_band():
     # A random input's smoothed power is flat: nothing is outside its band.
     rng = np.random.default_rng(0)
     assert excited_band(np.abs(np.fft.rfft(rng.standard_normal(4096))) ** 2).all()
+
+
+def test_h1_flags_frequencies_where_the_output_is_mostly_noise(noisy_minimast):
+    from intervalsysid.spectrum import DEFAULT_COHERENCE_FLOOR
+
+    data = noisy_minimast.data
+    spec = error_spectrum(data, identify_nominal(data, 6, num_degree=5), estimator="h1")
+    low = spec.low_coherence
+    assert low is not None and low.any() and not (low & spec.valid).any()
+    f = spec.frequency_hz
+    # The Mini-Mast responds little above its modes: the noise wins there, not at the modes.
+    assert not low[(f > 0.7) & (f < 0.9)].any() and low[f > 15].any() and not low[f < 15].any()
+    assert any(f"below {DEFAULT_COHERENCE_FLOOR:g}" in w for w in spec.warnings)
+    assert error_spectrum(data, identify_nominal(data, 6, num_degree=5)).low_coherence is None

@@ -290,7 +290,12 @@ def test_h1_of_one_record_recovers_G_to_its_leakage_error():
     for N, L in ((16384, 2048), (65536, 8192)):
         rec = modal.generate(seed=1, samples=N, process_noise_std=0, measurement_noise_std=0)
         spec = matrix_error_spectrum(rec.data, wrong, segment_length=L)
-        assert spec.estimator == "h1" and spec.valid.all() and not spec.warnings
+        # Noise-free: only the lowest bins, where the Hann window's leakage dominates, fall
+        # below the coherence floor (flagged and said).
+        low = spec.low_coherence
+        assert spec.estimator == "h1" and (spec.valid | low).all()
+        assert np.flatnonzero(low).max(initial=-1) < 3
+        assert all("coherence" in w for w in spec.warnings)
         assert spec.condition.max() < 10  # independent white forces
         f = spec.frequency_hz
         G = SYS.frequency_response(f)
@@ -321,7 +326,7 @@ def test_ill_conditioned_frequencies_are_flagged_not_divided():
     assert spec.valid[band].all() and spec.ill_conditioned[outside].all()
     assert np.all(spec.g_e[~spec.valid] == 0) and np.all(np.isfinite(spec.g_e))
     assert any("ill-conditioned input matrix" in w for w in spec.warnings)
-    assert np.all(np.isnan(spec.coherence[~spec.valid]))
+    assert np.all(np.isnan(spec.coherence[~spec.valid & ~spec.low_coherence]))
 
 
 def test_summary_and_repr(siso):
@@ -439,3 +444,34 @@ def test_bad_input_messages(two_by_six):
     circle = _nominal(np.diag([1.0] + [0.5] * 9), SYS.B, SYS.C, SYS.D)
     with pytest.raises(InputError, match="pole on the unit circle"):
         matrix_error_spectrum(d, circle)
+
+
+def test_h1_leaves_out_frequencies_of_low_coherence():
+    # Output noise far above the response at some frequencies: their median multiple
+    # coherence falls below the floor, and they are flagged instead of fitted.
+    from intervalsysid.spectrum import DEFAULT_COHERENCE_FLOOR
+
+    rec = modal.generate(seed=3, samples=4096).data
+    nominal = identify_nominal(rec, 10)
+    # Strong sensor noise between 6.5 and 8 Hz only (between the modes at 5.6 and 8.7 Hz).
+    rng = np.random.default_rng(0)
+    spectrum = rng.standard_normal((2049, 6)) + 1j * rng.standard_normal((2049, 6))
+    fk = np.fft.rfftfreq(4096, rec.dt)
+    spectrum[(fk < 6.5) | (fk > 8.0)] = 0.0
+    noise = np.fft.irfft(spectrum, n=4096, axis=0)
+    noise *= 50 * np.std(rec.y) / np.std(noise)
+    rec = IOData(
+        u=rec.u,
+        y=rec.y + noise,
+        dt=rec.dt,
+        input_names=rec.input_names,
+        output_names=rec.output_names,
+    )
+    spec = matrix_error_spectrum(rec, nominal)
+    low = spec.low_coherence
+    assert low is not None and low.any() and not (low & spec.valid).any()
+    assert np.all((spec.frequency_hz[low] > 6.4) & (spec.frequency_hz[low] < 8.1))
+    assert np.all(np.median(spec.coherence[low], axis=1) < DEFAULT_COHERENCE_FLOOR)
+    assert np.all(np.median(spec.coherence[spec.valid], axis=1) >= DEFAULT_COHERENCE_FLOOR)
+    assert np.all(spec.g_e[low] == 0)
+    assert any("median multiple coherence" in w for w in spec.warnings)

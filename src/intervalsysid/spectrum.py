@@ -56,6 +56,7 @@ from .units import frequency_unit
 
 __all__ = [
     "DEFAULT_BAND_FLOOR",
+    "DEFAULT_COHERENCE_FLOOR",
     "DEFAULT_CONDITION_LIMIT",
     "DEFAULT_INPUT_FLOOR",
     "ErrorSpectrum",
@@ -73,6 +74,16 @@ DEFAULT_BAND_FLOOR = 1e-4
 over 1 % of the band (at least 3 bins), is below this fraction of that average's peak
 (-40 dB): what a swept sine or a band-limited noise leaves above its band is leakage, and
 the ratio of the output error to it is noise, not the system."""
+
+DEFAULT_COHERENCE_FLOOR = 0.1
+"""H1 only: a frequency where the (median over the outputs of the multiple) coherence of the
+measured outputs with the inputs is below this is flagged: there the output is mostly not
+the inputs' response but noise, and the H1 estimate's random error is above
+``sqrt(1 - c) / sqrt(2 c n_d)``, about 80 % with the default 7 Welch segments.  Not higher:
+process noise lowers the coherence *at the resonances* too (0.27 at the Mini-Mast's first
+mode, median 0.55 within 0.1 Hz of it), and a floor of 0.5 would remove the very points the
+parametric families are built from; 0.1 removes the noise floor above the modes (the
+Mini-Mast above 15 Hz, coherence down to 0.01)."""
 
 DEFAULT_CONDITION_LIMIT = 1e8
 """Largest condition number of the input cross-power matrix at a frequency kept in ``G_e``."""
@@ -133,6 +144,8 @@ class ErrorSpectrum:
     estimator : str
         ``"dft"`` (the paper's Eq. 9) or ``"h1"``.
     dt : float
+    low_coherence : ndarray of bool, optional
+        ``"h1"``: where the coherence of ``u`` and ``y`` is below the floor (flagged).
     """
 
     frequency_hz: NDArray[np.float64]
@@ -144,6 +157,7 @@ class ErrorSpectrum:
     y_e: NDArray[np.float64]
     estimator: str
     dt: float
+    low_coherence: NDArray[np.bool_] | None = None
 
     @property
     def g_hat(self) -> NDArray[np.complex128]:
@@ -169,9 +183,17 @@ class ErrorSpectrum:
         if not self.flagged.size:
             return []
         out_of_band = ~excited_band(self.input_magnitude**2)
+        low = np.zeros_like(self.valid) if self.low_coherence is None else self.low_coherence
         n_band = int(np.sum(out_of_band))
-        n_zero = int(self.flagged.size - np.sum(out_of_band & ~self.valid))
+        n_low = int(np.sum(low & ~out_of_band))
+        n_zero = int(self.flagged.size - np.sum((out_of_band | low) & ~self.valid))
         out = []
+        if n_low:
+            out.append(
+                f"{n_low} frequencies have a coherence of input and output below "
+                f"{DEFAULT_COHERENCE_FLOOR:g} and were left out of g_e (the H1 estimate is "
+                "mostly noise there)"
+            )
         if n_zero:
             out.append(f"{n_zero} frequencies carry no input energy and were left out of g_e")
         if n_band:
@@ -285,6 +307,9 @@ def error_spectrum(
         _, Puy = signal.csd(u, y_e, fs=1.0 / data.dt, nperseg=nper)
         mag = np.sqrt(Puu)
         valid = (Puu > (input_floor**2) * np.mean(Puu)) & excited_band(Puu)
+        coh = _coherence_1x1(data, nper, valid)[:, 0]
+        low_coherence = valid & ~(coh >= DEFAULT_COHERENCE_FLOOR)
+        valid &= ~low_coherence
         g_e = np.zeros(f.size, dtype=complex)
         # scipy's csd(x, y) is conj(X) Y, so Puy / Puu is the H1 estimate of y_e / u.
         g_e[valid] = Puy[valid] / Puu[valid]
@@ -302,6 +327,7 @@ def error_spectrum(
         y_e=y_e,
         estimator=estimator,
         dt=data.dt,
+        low_coherence=low_coherence if estimator == "h1" else None,
     )
 
 
@@ -331,7 +357,8 @@ class MatrixErrorSpectrum:
         records) or ``sqrt(P_uu)``.
     coherence : ndarray, shape (N_s, q), or None
         Multiple coherence of each measured output with the inputs (``"h1"``; NaN where
-        flagged); None for ``"dft"``, where it does not apply.
+        flagged for lack of energy or ill-conditioning, kept where flagged for low
+        coherence); None for ``"dft"``, where it does not apply.
     y_e : tuple of ndarray, shape (N, q) each
         Output error in time of each record.
     estimator : str
@@ -340,6 +367,9 @@ class MatrixErrorSpectrum:
     condition_limit : float
         The limit the condition numbers were held to.
     input_names, output_names : tuple of str
+    low_coherence : ndarray of bool, optional
+        ``"h1"``: where the median multiple coherence over the outputs is below
+        :data:`DEFAULT_COHERENCE_FLOOR` (flagged).
     """
 
     frequency_hz: NDArray[np.float64]
@@ -357,6 +387,7 @@ class MatrixErrorSpectrum:
     condition_limit: float
     input_names: tuple[str, ...]
     output_names: tuple[str, ...]
+    low_coherence: NDArray[np.bool_] | None = None
 
     @property
     def g_hat(self) -> NDArray[np.complex128]:
@@ -389,7 +420,14 @@ class MatrixErrorSpectrum:
     def warnings(self) -> list[str]:
         """What a user must know about the spectrum."""
         out = []
-        silent = int(np.count_nonzero(~self.valid & ~self.ill_conditioned))
+        low = np.zeros_like(self.valid) if self.low_coherence is None else self.low_coherence
+        silent = int(np.count_nonzero(~self.valid & ~self.ill_conditioned & ~low))
+        if np.any(low):
+            out.append(
+                f"{int(np.count_nonzero(low))} frequencies have a median multiple coherence "
+                f"below {DEFAULT_COHERENCE_FLOOR:g} and were left out of g_e (the H1 estimate "
+                "is mostly noise there)"
+            )
         if silent:
             out.append(
                 f"{silent} frequencies carry no energy on some input, or lie outside its "
@@ -627,10 +665,12 @@ def matrix_error_spectrum(
             condition_limit=float(condition_limit),
             input_names=first.input_names,
             output_names=first.output_names,
+            low_coherence=siso.low_coherence,
         )
 
     y_e = tuple(_output_error(rec, nominal) for rec in recs)
     coherence = None
+    low_coherence = None
     if estimator == "dft":
         if R < r:
             raise InputError(
@@ -683,6 +723,11 @@ def matrix_error_spectrum(
             np.linalg.solve(np.swapaxes(Sv, 1, 2), np.swapaxes(Syu[valid], 1, 2)), 1, 2
         )
         coherence = _multiple_coherence(recs, nper, gram, valid)
+        with np.errstate(invalid="ignore"):
+            typical = np.median(coherence, axis=1)
+        low_coherence = valid & ~(typical >= DEFAULT_COHERENCE_FLOOR)
+        valid = valid & ~low_coherence
+        g_e[low_coherence] = 0.0
     z = np.exp(2j * np.pi * f * dt)
     g0 = nominal.frequency_response(f)
     return MatrixErrorSpectrum(
@@ -701,6 +746,7 @@ def matrix_error_spectrum(
         condition_limit=float(condition_limit),
         input_names=first.input_names,
         output_names=first.output_names,
+        low_coherence=low_coherence,
     )
 
 
