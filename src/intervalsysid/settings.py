@@ -130,7 +130,13 @@ class DataSettings:
 class IdentifySettings:
     """Settings of the nominal identification (``None`` = the documented default)."""
 
-    order: int = field(metadata=_opt("Model order m.", type=int))
+    order: int = field(
+        metadata=_opt(
+            "Model order m (identify and run also take auto: the order the stabilisation "
+            "diagram suggests, see intervalsysid orders).",
+            type=int,
+        )
+    )
     num_degree: int | None = field(
         default=None,
         metadata=_opt(
