@@ -440,8 +440,8 @@ def field_help(settings: type, name: str) -> str:
 
     Examples
     --------
-    >>> field_help(IdentifySettings, "order")
-    'Model order m.'
+    >>> field_help(IdentifySettings, "order")[:16]
+    'Model order m (i'
     """
     for f in fields(settings):
         if f.name == name:
