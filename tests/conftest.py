@@ -11,6 +11,12 @@ from hypothesis import HealthCheck, settings
 
 matplotlib.use("Agg")
 
+# Under pytest-xdist every test runner process is one of several on the machine already:
+# runs inside it use one process (the results do not depend on it; the tests of the pools
+# pass jobs explicitly), instead of pools that contend with the other runners.
+if "PYTEST_XDIST_WORKER" in os.environ:
+    os.environ.setdefault("INTERVALSYSID_JOBS", "1")
+
 # Deterministic property tests by default (the same examples on every run); a longer,
 # exploring fuzz run: ``python -m pytest tests/test_fuzz.py --fuzz-examples 20000``.
 settings.register_profile(

@@ -432,7 +432,8 @@ def test_a_second_run_into_a_claimed_folder_is_refused_at_once(tmp_path):
 
 def test_kill_9_leaves_no_worker_and_the_next_run_cleans_up(tmp_path):
     out = tmp_path / "run"
-    proc = _cli("demo", "minimast", "--bootstrap", "0", "--out", out, "-q")
+    # Two figure workers, whatever the default (one per test runner under pytest-xdist).
+    proc = _cli("demo", "minimast", "--bootstrap", "0", "--jobs", "2", "--out", out, "-q")
     _wait_for(lambda: _writing(tmp_path, "run")() and _children(proc.pid), proc, "figures")
     workers = _children(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)

@@ -27,6 +27,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_complet
 from typing import Any, TypeVar
 
 __all__ = [
+    "JOBS_ENV",
     "chunks",
     "default_jobs",
     "init_worker",
@@ -46,14 +47,22 @@ _WORKER_STATE: dict[str, Any] = {}
 _LIMITS: list[Any] = []
 
 
+JOBS_ENV = "INTERVALSYSID_JOBS"
+"""An environment variable that sets :func:`default_jobs` (a positive integer): for a
+process that is itself one of several workers (a test runner's, a cluster's)."""
+
+
 def default_jobs() -> int:
-    """The cores this process may use.
+    """The cores this process may use (or :data:`JOBS_ENV`, when set to a positive integer).
 
     Examples
     --------
     >>> default_jobs() >= 1
     True
     """
+    text = os.environ.get(JOBS_ENV, "").strip()
+    if text.isdigit() and int(text) >= 1:
+        return int(text)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
