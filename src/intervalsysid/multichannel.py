@@ -245,12 +245,7 @@ def _calibrated_families(
         inner_for=unc.calibration_draws if double else 0,
         executor=pool,
     )
-    inner = None if draws.inner is None else [np.atleast_2d(x) for x in draws.inner if len(x)]
-    inner_of = (
-        None
-        if draws.inner is None or draws.inner_parameters_of is None
-        else draws.inner_parameters_of[[len(x) > 0 for x in draws.inner]]
-    )
+    inner, inner_of = draws.second_level()
 
     def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
         deltas = matrix_bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, M, q * r, nominal.dt)

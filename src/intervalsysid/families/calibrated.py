@@ -457,12 +457,9 @@ def calibrate(
         deltas = bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, nominal.num_degree, dt)[1]
         return p_s0[None, :] + deltas
 
-    inner_s = None if draws.inner is None else [to_s(r) for r in draws.inner if len(r)]
-    inner_of_s = (
-        None
-        if draws.inner is None or draws.inner_parameters_of is None
-        else to_s(draws.inner_parameters_of[[len(r) > 0 for r in draws.inner]])
-    )
+    inner, inner_of = draws.second_level()
+    inner_s = None if inner is None else [to_s(r) for r in inner]
+    inner_of_s = None if inner_of is None else to_s(inner_of)
     families["continuous_calibrated"], calibration["continuous_calibrated"] = calibrated_family(
         to_s(draws.parameters),
         p_s0,

@@ -176,6 +176,26 @@ class BootstrapDraws:
     inner_parameters_of: NDArray[np.float64] | None = None
     okid_solver: str = "qr"
 
+    def second_level(
+        self,
+    ) -> tuple[list[NDArray[np.float64]] | None, NDArray[np.float64] | None]:
+        """``(inner, inner_of)`` of the redraws whose own redraws identified (at least one);
+        ``(None, None)`` without a double bootstrap.  What the double-bootstrap factor takes.
+
+        Examples
+        --------
+        >>> d = BootstrapDraws(np.zeros((2, 1)), 2, [], 0, "phase", None, 0, 1,
+        ...                    [np.ones((3, 1)), np.zeros((0, 1))], np.array([[1.0], [2.0]]))
+        >>> inner, of = d.second_level()
+        >>> len(inner), of.tolist()
+        (1, [[1.0]])
+        """
+        if self.inner is None or self.inner_parameters_of is None:
+            return None, None
+        keep = [len(x) > 0 for x in self.inner]
+        inner = [np.atleast_2d(x) for x, k in zip(self.inner, keep, strict=True) if k]
+        return inner, self.inner_parameters_of[keep]
+
     def summary(self) -> str:
         """One line for a terminal or a notebook."""
         inner = (

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from ..results import QuantifyResult
 
 __all__ = [
+    "box_fields",
     "export_mat",
     "family_members_to_control",
     "mat_contents",
@@ -84,6 +85,23 @@ def weight_to_control(bound: NonparametricBound, continuous: bool = False) -> An
     return control.tf(list(bound.num), list(bound.den), bound.dt)
 
 
+def box_fields(family: Any) -> dict[str, Any]:
+    """A family's numerator and denominator boxes as MAT-file struct fields (``num_nominal``,
+    ``num_basis``, ``num_lower``, ``num_upper``, the same for ``den``); one channel or several.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> list(box_fields(minimast_standin()))[:2]
+    ['num_nominal', 'num_basis']
+    """
+    out: dict[str, Any] = {}
+    for prefix, poly in (("num", family.numerator), ("den", family.denominator)):
+        for part in ("nominal", "basis", "lower", "upper"):
+            out[f"{prefix}_{part}"] = getattr(poly, part)
+    return out
+
+
 def mat_contents(result: QuantifyResult) -> dict[str, Any]:
     """The variables of ``model.mat`` (see :func:`export_mat`).
 
@@ -108,18 +126,7 @@ def mat_contents(result: QuantifyResult) -> dict[str, Any]:
         },
     }
     for name, fam in result.families.items():
-        num, den = fam.numerator, fam.denominator
-        out[name] = {
-            "domain": fam.domain,
-            "num_nominal": num.nominal,
-            "num_basis": num.basis,
-            "num_lower": num.lower,
-            "num_upper": num.upper,
-            "den_nominal": den.nominal,
-            "den_basis": den.basis,
-            "den_lower": den.lower,
-            "den_upper": den.upper,
-        }
+        out[name] = {"domain": fam.domain, **box_fields(fam)}
     b = result.nonparametric
     if b is not None:
         out["nonparametric"] = {

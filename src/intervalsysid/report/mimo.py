@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..interval.mimo_analysis import channel_envelopes, widened
 from ..jsonutil import float_list, float_or_none
+from .export import box_fields
 from .figures import save_figure
 from .html import _MARGIN_NOTE  # one text for both reports
 
@@ -1405,19 +1406,11 @@ def mimo_mat_contents(result: MultichannelResult) -> dict[str, Any]:
     for name, fam in result.families.items():
         key = matlab_name(name, set(names) | _TOP_LEVEL)
         names[key] = name
-        num, den = fam.numerator, fam.denominator
         out[key] = {
             "name": name,
             "domain": fam.domain,
             "dt": np.nan if fam.dt is None else float(fam.dt),
-            "num_nominal": num.nominal,
-            "num_basis": num.basis,
-            "num_lower": num.lower,
-            "num_upper": num.upper,
-            "den_nominal": den.nominal,
-            "den_basis": den.basis,
-            "den_lower": den.lower,
-            "den_upper": den.upper,
+            **box_fields(fam),
             "bound": np.zeros(fam.shape) if fam.bound_matrix is None else fam.bound_matrix,
         }
     out["families"] = names
