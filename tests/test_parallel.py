@@ -120,3 +120,23 @@ def test_stop_pool_ends_the_workers_without_waiting_for_their_work():
     stop_pool(pool)
     assert procs and not any(p.is_alive() for p in procs)
     assert queued.cancelled() or queued.done()
+
+
+def test_a_run_on_two_workers_gives_the_serial_families_and_analyses(noisy_minimast, minimast_run):
+    # quantify's own pool: the structure families' analyses start first, the bootstrap
+    # shares the pool, then the calibrated families' analyses.  minimast_run is serial.
+    from intervalsysid.pipeline import IdentifySettings, quantify
+
+    two = quantify(
+        noisy_minimast.data,
+        IdentifySettings(6, num_degree=5),
+        UncertaintySettings(bound=5e-8, jobs=2),
+    )
+    assert list(two.analysis) == list(minimast_run.analysis)
+    for name, an in minimast_run.analysis.items():
+        other = two.analysis[name]
+        assert other.family.to_dict() == an.family.to_dict(), name
+        assert other.stability.margin == an.stability.margin, name
+        np.testing.assert_array_equal(other.envelope.magnitude_upper, an.envelope.magnitude_upper)
+        assert other.root_clusters.to_dict() == an.root_clusters.to_dict(), name
+    assert two.run_analysis.envelope_check == minimast_run.run_analysis.envelope_check

@@ -35,6 +35,41 @@ def test_figures_exist_in_both_formats(demo_dir):
         assert svg.read_text().lstrip().startswith("<?xml") and "<svg" in svg.read_text()
 
 
+def test_png_figures_have_a_palette_and_the_report_embeds_the_files(demo_dir):
+    import base64
+    import re
+
+    from PIL import Image
+
+    from intervalsysid.report.figures import FIGURE_DPI, PNG_COLOURS
+
+    text = (demo_dir / "report.html").read_text()
+    inline = {base64.b64decode(m) for m in re.findall(r'src="data:image/png;base64,([^"]+)"', text)}
+    for png in sorted(demo_dir.glob("*.png")):
+        with Image.open(png) as im:
+            assert im.mode == "P" and len(im.getcolors()) <= PNG_COLOURS, png.name
+            # The envelope figures are 8 x 6 inches: the PNG has the size of the figure.
+            if png.name.startswith("envelope_"):
+                assert im.size == (8 * FIGURE_DPI, 6 * FIGURE_DPI)
+        assert png.read_bytes() in inline, f"{png.name} is not the image in the report"
+    assert (demo_dir / "report.html").stat().st_size < 1_000_000
+
+
+def test_log_axes_are_labelled_in_plain_text_superscripts(tmp_path):
+    from matplotlib.figure import Figure
+
+    from intervalsysid.report.figures import save_figure
+
+    fig = Figure()
+    ax = fig.subplots()
+    ax.loglog([1e-3, 10.0], [1e-6, 1e2])
+    save_figure(fig, tmp_path / "log")
+    labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]
+    assert "10⁻⁴" in labels and not any("$" in x for x in labels), labels
+    svg = (tmp_path / "log.svg").read_text()
+    assert "10⁻⁴" in svg  # the SVG carries the label as text (svg.fonttype none)
+
+
 def test_report_is_self_contained(demo_dir):
     text = (demo_dir / "report.html").read_text()
     assert text.startswith("<!DOCTYPE html>")

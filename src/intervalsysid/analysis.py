@@ -10,6 +10,7 @@ estimated spectrum widened by the nonparametric bound (:func:`combined_envelope_
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
     from .spectrum import ErrorSpectrum
 
 __all__ = [
+    "AnalysisJobs",
     "RunAnalysis",
     "analyze",
     "combined_envelope_check",
@@ -139,11 +141,84 @@ def not_robust_warning(name: str, stability: Any, unit: str = "Hz") -> str:
     return f"{head}: {where}; {advice} (analysis.{name}.stability.explanation)"
 
 
+def _analyze_or_skip(family: Any, frequency_hz: Any) -> tuple[Any, str | None]:
+    """One family's analysis, or why it cannot be analysed (a task for a pool)."""
+    try:
+        return analyze_family(family, frequency_hz=frequency_hz), None
+    except InputError as exc:
+        return None, str(exc)
+
+
+class AnalysisJobs:
+    """The families' analyses of a run, each started as it is submitted.
+
+    On ``executor`` (a process pool, a distributed client's executor) the analyses run
+    while the caller goes on: the structure families' start before the bootstrap that
+    shares the pool, so both cores stay busy to the end.  Without one they run here, in
+    submission order, when :meth:`results` is called.  A family whose analysis is beyond
+    double precision is reported in ``skipped`` instead of stopping the run.
+
+    Parameters
+    ----------
+    executor : concurrent.futures.Executor, optional
+    frequency_hz : array_like, optional
+        The grid of the discrete families (the error spectrum's); the continuous ones and
+        the several-channel families get their default grid.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> jobs = AnalysisJobs(None, [0.5, 1.0])
+    >>> jobs.submit("standin", minimast_standin())
+    >>> analyses, skipped = jobs.results()
+    >>> analyses["standin"].envelope.frequency_hz.size, skipped
+    (2, {})
+    """
+
+    def __init__(self, executor: Executor | None = None, frequency_hz: Any = None) -> None:
+        self.executor = executor
+        self.frequency_hz = frequency_hz
+        self.pending: dict[str, Any] = {}
+
+    def submit(self, name: str, family: Any) -> None:
+        """Start the analysis of ``family`` (on the executor) under ``name``."""
+        siso_z = isinstance(family, AffineFamily) and family.domain == "z"
+        task = (family, self.frequency_hz if siso_z else None)
+        self.pending[name] = (
+            task if self.executor is None else self.executor.submit(_analyze_or_skip, *task)
+        )
+
+    def results(
+        self, progress: Callable[[str, int, int], None] | None = None
+    ) -> tuple[dict[str, Any], dict[str, str]]:
+        """``(analyses, skipped)`` in submission order; ``progress("analysis", done, total)``
+        after each family."""
+        analyses: dict[str, Any] = {}
+        skipped: dict[str, str] = {}
+        total = len(self.pending)
+        for k, (name, job) in enumerate(self.pending.items()):
+            an, why = _analyze_or_skip(*job) if self.executor is None else job.result()
+            if an is None:
+                skipped[name] = str(why)
+            else:
+                analyses[name] = an
+            if progress is not None:
+                progress("analysis", k + 1, total)
+        return analyses, skipped
+
+    def cancel(self) -> None:
+        """Drop the analyses not yet started (a failure or an interrupt elsewhere)."""
+        if self.executor is not None:
+            for job in self.pending.values():
+                job.cancel()
+
+
 def analyze(
     families: Mapping[str, AffineFamily],
     spectrum: ErrorSpectrum | None = None,
     bound: NonparametricBound | None = None,
     progress: Callable[[str, int, int], None] | None = None,
+    jobs: AnalysisJobs | None = None,
 ) -> RunAnalysis:
     """The analysis stage: :func:`~intervalsysid.interval.analyze_family` of every family.
 
@@ -156,6 +231,9 @@ def analyze(
     bound : NonparametricBound, optional
     progress : callable, optional
         ``progress("analysis", done, total)`` after each family.
+    jobs : AnalysisJobs, optional
+        Analyses already started (on a pool); the families it does not hold are added to
+        it.  Default: every family analysed here.
 
     Examples
     --------
@@ -165,15 +243,11 @@ def analyze(
     (True, {})
     """
     grid = None if spectrum is None else spectrum.frequency_hz
-    analyses: dict[str, FamilyAnalysis] = {}
-    skipped: dict[str, str] = {}
-    for k, (name, fam) in enumerate(families.items()):
-        try:
-            analyses[name] = analyze_family(fam, frequency_hz=grid if fam.domain == "z" else None)
-        except InputError as exc:
-            skipped[name] = str(exc)
-        if progress is not None:
-            progress("analysis", k + 1, len(families))
+    jobs = jobs if jobs is not None else AnalysisJobs(None, grid)
+    for name, fam in families.items():
+        if name not in jobs.pending:
+            jobs.submit(name, fam)
+    analyses, skipped = jobs.results(progress)
     check: dict[str, dict[str, Any]] = {}
     if spectrum is not None and bound is not None:
         dG = bound.magnitude(spectrum.frequency_hz)

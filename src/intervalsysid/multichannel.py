@@ -15,7 +15,7 @@ is and is not done).
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .analysis import AnalysisJobs
 from .data import IOData
 from .errors import InputError
 from .families.bound import constant_bound
@@ -284,41 +285,6 @@ def _calibrated_families(
     return draws, fams, calibration
 
 
-class _Analyses:
-    """The families' analyses, on ``pool`` when there is one (started as submitted)."""
-
-    def __init__(self, pool: Executor | None, wanted: bool) -> None:
-        self.pool, self.wanted = pool, wanted
-        self.pending: dict[str, Any] = {}
-
-    def submit(self, name: str, family: MIMOFamily) -> None:
-        if not self.wanted:
-            return
-        from .interval.analysis import analyze_family
-
-        self.pending[name] = (
-            family if self.pool is None else self.pool.submit(analyze_family, family)
-        )
-
-    def results(self, progress: Callable[..., None] | None) -> dict[str, Any]:
-        from .interval.analysis import analyze_family
-
-        out: dict[str, Any] = {}
-        for k, (name, job) in enumerate(self.pending.items()):
-            if progress is not None:
-                progress("analysis", k, len(self.pending))
-            out[name] = job.result() if self.pool is not None else analyze_family(job)
-        if progress is not None:
-            progress("analysis", len(out), len(self.pending))
-        return out
-
-    def cancel(self) -> None:
-        """Drop what has not started (a failure or an interrupt elsewhere)."""
-        for job in self.pending.values():
-            if self.pool is not None:
-                job.cancel()
-
-
 def quantify_multichannel(
     data: IOData | Sequence[IOData],
     ident: IdentifySettings,
@@ -464,9 +430,9 @@ def quantify_multichannel(
         # The structure families' analyses go first into the pool that the bootstrap then
         # shares, so that both cores stay busy to the end (at 28 x 2 the six analyses take
         # half as long as the bootstrap).
-        analyses = _Analyses(pool, analyze)
+        analyses = AnalysisJobs(pool) if analyze else None
         try:
-            for name, fam in fams.items():
+            for name, fam in fams.items() if analyses is not None else ():
                 analyses.submit(name, fam)
             if unc.bootstrap:
                 with timer.stage(bootstrap_stage(unc)):
@@ -476,13 +442,17 @@ def quantify_multichannel(
                 fams.update(calibrated)
                 for name in ("discrete_calibrated", "continuous_calibrated"):
                     fams[name] = replace(fams[name], bound=bound.copy())
-                    analyses.submit(name, fams[name])
+                    if analyses is not None:
+                        analyses.submit(name, fams[name])
             analysis = None
-            if analyze:
+            if analyses is not None:
                 with timer.stage("analysis (per-channel envelopes, singular values, clusters)"):
-                    analysis = analyses.results(progress)
+                    analysis, skipped = analyses.results(progress)
+                if skipped:  # several channels: a family beyond double precision stops the run
+                    raise InputError(next(iter(skipped.values())))
         except BaseException:
-            analyses.cancel()
+            if analyses is not None:
+                analyses.cancel()
             if own_pool and pool is not None:
                 stop_pool(pool)  # an interrupt or a failure: do not wait for the workers
             raise

@@ -264,7 +264,10 @@ def _identify(st: DrawState, y: NDArray[np.float64]) -> tuple[NominalModel | Non
     try:
         # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
         model = identify_nominal(
-            IOData(u=st.u, y=_columns(y), dt=st.dt), **st.settings, solver=OKID_SOLVER
+            IOData(u=st.u, y=_columns(y), dt=st.dt),
+            **st.settings,
+            solver=OKID_SOLVER,
+            modes=False,  # only the parameters and the stability of a redraw are kept
         )
     except InputError as exc:
         return None, str(exc)

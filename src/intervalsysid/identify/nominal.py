@@ -181,6 +181,7 @@ def identify_nominal(
     hankel_cols: int | None = None,
     solver: str = "qr",
     input_matrices: str = "auto",
+    modes: bool = True,
 ) -> NominalModel:
     """Identify the nominal model of ``order`` states by OKID and ERA.
 
@@ -208,6 +209,10 @@ def identify_nominal(
         ``A`` and ``C`` fixed.  ``"auto"`` (the default) is ``"era"`` for one input and one
         output (the paper's model, unchanged) and ``"output-error"`` for several channels,
         where ERA's ``B`` is the weak part (docs/mimo.md).
+    modes : bool
+        Compute the modal table (frequency, damping, MSV, EMAC of each mode).  The bootstrap,
+        which keeps only each redraw's parameters and stability, passes False: the table
+        is then empty, and a fifth of an identification's time is saved.
 
     Returns
     -------
@@ -322,7 +327,7 @@ def identify_nominal(
         den=den,
         dt=data.dt,
         hankel_singular_values=realized.hankel_singular_values,
-        modes=modal_table(realized, data.dt),
+        modes=modal_table(realized, data.dt) if modes else [],
         observer_order=p,
         hankel_rows=rows,
         hankel_cols=cols,

@@ -223,6 +223,18 @@ def system_markov(observer_markov: ArrayLike, count: int) -> NDArray[np.float64]
     ybar_y = obs[1:, :, r:]  # (p, q, q)
     Y = np.zeros((count + 1, q, r))
     Y[0] = obs[0, :, :r]
+    if q == 1 and count >= 1:
+        # One output: a scalar recursion per input, i.e. an all-pole filter of the
+        # sequence D, Ybar_1^(1), ..., Ybar_p^(1) (a fifth of a bootstrap redraw's time
+        # went to the loop below).
+        from scipy.signal import lfilter
+
+        drive = np.zeros((count + 1, r))
+        drive[0] = obs[0, 0, :r]
+        k_max = min(p, count)
+        drive[1 : k_max + 1] = ybar_u[:k_max, 0, :]
+        Y[:, 0, :] = lfilter([1.0], np.r_[1.0, -ybar_y[:, 0, 0]], drive, axis=0)
+        return Y
     for k in range(1, count + 1):
         lags = min(k, p)
         # sum_{i=1..lags} Ybar_i^(2) Y_{k-i}

@@ -19,7 +19,9 @@ if TYPE_CHECKING:
     from ..results import QuantifyResult
 
 __all__ = [
+    "FIGURE_DPI",
     "FORMATS",
+    "PNG_COLOURS",
     "cluster_figure",
     "envelope_figure",
     "error_figure",
@@ -35,8 +37,12 @@ FORMATS = ("png", "svg")
 def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = FORMATS) -> list[Path]:
     """Write ``fig`` as ``stem.png`` and ``stem.svg``; returns the paths.
 
-    The SVG's date and the PNG's software tag are left out, and SVG ids are derived from a
-    fixed hash salt, so that identical runs give identical files.
+    The figure is laid out once, for the PNG, and the SVG reuses that layout.  The PNG has
+    a palette of 128 colours (:data:`PNG_COLOURS`; no dithering): a third of the size of a
+    full-colour file and the same to the eye, so that a report embedding ten figures stays
+    under 1 MB; the SVG keeps every colour.  The SVG's date and the PNG's software tag are
+    left out, and SVG ids are derived from a fixed hash salt, so that identical runs give
+    identical files.
 
     Examples
     --------
@@ -49,16 +55,101 @@ def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = FORMATS) 
     """
     import matplotlib
 
+    _plain_log_labels(fig)
     stem = Path(stem)
     out = []
     with matplotlib.rc_context({"svg.hashsalt": "intervalsysid", "svg.fonttype": "none"}):
         for fmt in formats:
             # Appended, not with_suffix: a stem such as "victim.x_envelope" keeps its name.
             path = stem.parent / f"{stem.name}.{fmt}"
-            meta: dict[str, Any] = {"Date": None} if fmt == "svg" else {"Software": None}
-            fig.savefig(path, format=fmt, dpi=110, metadata=meta)
+            if fmt == "png":
+                _save_palette_png(fig, path)
+            else:
+                meta: dict[str, Any] = {"Date": None} if fmt == "svg" else {}
+                fig.savefig(path, format=fmt, dpi=FIGURE_DPI, metadata=meta)
             out.append(path)
+            # The layout found for the first format holds for the next: drawing it again
+            # (constrained layout measures every tick label) was half of a figure's time.
+            fig.set_layout_engine("none")
     return out
+
+
+FIGURE_DPI = 110
+"""Resolution of the PNG figures (dots per inch)."""
+
+PNG_COLOURS = 128
+"""Colours in a PNG figure's palette."""
+
+
+def _save_palette_png(fig: Any, path: Path) -> None:
+    """Render ``fig`` with Agg at :data:`FIGURE_DPI` and write it as a palette PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    canvas = FigureCanvasAgg(fig)
+    dpi = fig.dpi
+    fig.set_dpi(FIGURE_DPI)
+    try:
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+    finally:
+        fig.set_dpi(dpi)
+    image = Image.fromarray(rgba[..., :3].copy(), "RGB").quantize(
+        colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
+    )
+    image.save(path, format="PNG", compress_level=6)
+
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def _superscript_label(label: str) -> str:
+    r"""Matplotlib's mathtext log label as plain text: ``$\mathdefault{10^{-4}}$`` -> ``10⁻⁴``.
+
+    Examples
+    --------
+    >>> _superscript_label(r"$\mathdefault{10^{-4}}$")
+    '10⁻⁴'
+    >>> _superscript_label(r"$\mathdefault{2\times10^{1}}$")
+    '2×10¹'
+    >>> _superscript_label("")
+    ''
+    """
+    import re
+
+    body = label.strip("$").removeprefix(r"\mathdefault{").removesuffix("}")
+    body = body.replace(r"\times", "×")
+    return re.sub(r"\^\{([-0-9]+)\}", lambda m: m.group(1).translate(_SUPERSCRIPT), body)
+
+
+def _plain_log_labels(fig: Any) -> None:
+    """Label every log axis of ``fig`` in plain text with superscripts.
+
+    The labels, and which ticks get one, are matplotlib's own; only the typesetting
+    changes: parsing each ``10^{k}`` as mathtext, twice per figure (PNG and SVG), was a
+    third of an envelope figure's time.
+    """
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class PlainLogFormatter(LogFormatterSciNotation):
+        def __call__(self, x: float, pos: int | None = None) -> str:
+            return _superscript_label(super().__call__(x, pos))
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() != "log":
+                continue
+            for minor in (False, True):
+                old = axis.get_minor_formatter() if minor else axis.get_major_formatter()
+                if type(old) is not LogFormatterSciNotation:
+                    continue  # a formatter the figure chose itself stays
+                new = PlainLogFormatter(
+                    base=old._base,
+                    labelOnlyBase=old.labelOnlyBase,
+                    minor_thresholds=old.minor_thresholds,
+                    linthresh=old._linthresh,
+                )
+                (axis.set_minor_formatter if minor else axis.set_major_formatter)(new)
 
 
 _PLOT_POINTS = 4000

@@ -127,14 +127,19 @@ def _table(
 
 
 def _inline_png(path: Path) -> bytes:
-    """The PNG of ``path`` with a palette of 128 colours (no dithering): a third of the size
-    of the figure file, so that a report of nine figures stays under 1 MB (the PNG and SVG
-    files beside it keep every colour)."""
+    """The PNG of ``path`` as the report embeds it: with a palette of at most 128 colours
+    (no dithering), as :func:`~intervalsysid.report.figures.save_figure` writes them (then
+    the file itself), so that a report of ten figures stays under 1 MB."""
     from PIL import Image
 
-    with Image.open(path) as im:
+    from .figures import PNG_COLOURS
+
+    data = Path(path).read_bytes()
+    with Image.open(io.BytesIO(data)) as im:
+        if im.mode == "P":
+            return data
         pal = im.convert("RGB").quantize(
-            colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+            colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE
         )
     out = io.BytesIO()
     pal.save(out, format="PNG", compress_level=6)

@@ -66,6 +66,20 @@ def draw_figure(
     return name
 
 
+def _by_cost(names: list[str]) -> list[str]:
+    """``names`` with the figures that take longest to draw first.
+
+    Examples
+    --------
+    >>> _by_cost(["error", "fit", "clusters_a", "envelope_a"])
+    ['envelope_a', 'clusters_a', 'error', 'fit']
+    """
+    rank = ("envelope_", "clusters_", "error", "noise", "fit")
+    return sorted(
+        names, key=lambda n: next((i for i, p in enumerate(rank) if n.startswith(p)), len(rank))
+    )
+
+
 def _draw_in_worker(name: str) -> str:
     st = worker_state("figures")
     return draw_figure(st["result"], st["benchmark"], st["folder"], name)
@@ -123,7 +137,8 @@ def write_run_figures(
         state = {"result": result, "benchmark": benchmark, "folder": folder}
         with process_pool(workers, {"figures": state}) as pool:
             try:
-                futures = [pool.submit(_draw_in_worker, name) for name in names]
+                # The slowest first (envelopes, then clusters): the workers end together.
+                futures = [pool.submit(_draw_in_worker, name) for name in _by_cost(names)]
                 for f in futures:
                     step(f.result())
             except BaseException:
