@@ -174,12 +174,37 @@ def _timed(fn: Callable[[], Any]) -> tuple[Any, float]:
     return out, best
 
 
+def srim_model(
+    u: np.ndarray, y: np.ndarray, order: int, horizon: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """mdof's SRIM (``mdof.realize.srim``) of ``(N, r)`` inputs and ``(N, q)`` outputs:
+    ``(A, B, C, D)``, its warnings silenced."""
+    import mdof.realize
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return mdof.realize.srim(u.T, y.T, order=order, horizon=horizon)
+
+
+def n4sid_model(
+    u: np.ndarray, y: np.ndarray, order: int, rows: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """nfoursid's N4SID (PO-MOESP) with ``num_block_rows=rows``: ``(A, B, C, D)``."""
+    import pandas as pd
+    from nfoursid.nfoursid import NFourSID
+
+    ycols = [f"y{i}" for i in range(y.shape[1])]
+    ucols = [f"u{j}" for j in range(u.shape[1])]
+    df = pd.DataFrame(np.hstack([u, y]), columns=ucols + ycols)
+    n4 = NFourSID(df, output_columns=ycols, input_columns=ucols, num_block_rows=rows)
+    n4.subspace_identification()
+    ss, _ = n4.system_identification(rank=order)
+    return ss.a, ss.b, ss.c, ss.d
+
+
 def methods(cs: ChannelSet, order: int, quick: bool) -> list[tuple[str, Callable[..., Any]]]:
     """(label, callable(u, y) -> (A, B, C, D)) for the set; expensive ones left out."""
     import control
-    import mdof.realize
-    import pandas as pd
-    from nfoursid.nfoursid import NFourSID
 
     from intervalsysid.data import IOData
     from intervalsysid.identify.era import default_hankel_shape
@@ -197,21 +222,13 @@ def methods(cs: ChannelSet, order: int, quick: bool) -> list[tuple[str, Callable
 
     def srim(horizon: int) -> Callable[..., Any]:
         def run(u: np.ndarray, y: np.ndarray) -> Any:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return mdof.realize.srim(u.T, y.T, order=order, horizon=horizon)
+            return srim_model(u, y, order, horizon)
 
         return run
 
     def n4sid(rows: int) -> Callable[..., Any]:
         def run(u: np.ndarray, y: np.ndarray) -> Any:
-            ycols = [f"y{i}" for i in range(y.shape[1])]
-            ucols = [f"u{j}" for j in range(u.shape[1])]
-            df = pd.DataFrame(np.hstack([u, y]), columns=ucols + ycols)
-            n4 = NFourSID(df, output_columns=ycols, input_columns=ucols, num_block_rows=rows)
-            n4.subspace_identification()
-            ss, _ = n4.system_identification(rank=order)
-            return ss.a, ss.b, ss.c, ss.d
+            return n4sid_model(u, y, order, rows)
 
         return run
 
