@@ -4,13 +4,15 @@ For each record (robot arm 1 -> 1, CD-player arm input 1 -> output 1 (`CD_player
 flexible structure input 1 -> accelerometer 1 (`flexible_structure_dat:3`)) this runs the
 interval model with the defaults of ``run`` (the order the issue names, and the order the
 stabilisation diagram suggests), then with settings a user would try next: a higher level
-(fewer, narrower ranges), a lower order.  Per run it prints the fit, the cross-validated
+(fewer, narrower ranges); on the robot arm also its first mode alone (``--ranges
+0.057:0.0595``) and a lower order (4).  Per run it prints the fit, the cross-validated
 fit, the chosen ranges, and per family whether it is robustly stable, its margin and, if
 not, the mode that reaches the boundary (the explanation the run gives).
 
-Usage: ``python studies/real_data.py [--bootstrap 100] [--save FILE]`` (the figures of
-docs/real-data.md come from this script; the calibrated families use leave-one-out here
-to keep the study short, ``--calibration double`` for the default rule).
+Usage: ``python studies/real_data.py [--bootstrap 100] [--save FILE]`` (the table of
+docs/real-data.md comes from this script, its figures from the command lines shown there;
+the calibrated families use leave-one-out here to keep the study short, ``--calibration
+double`` for the default rule).
 """
 
 from __future__ import annotations
@@ -35,7 +37,21 @@ RECORDS = {
 }
 
 
-def one(name: str, order: int | str, level_factor: float | None, args: Any) -> dict[str, Any]:
+# Settings a user tries next on the robot arm (its rows of docs/real-data.md): the first
+# mode alone, and a lower order.
+EXTRA: tuple[tuple[str, int, tuple[tuple[float, float], ...] | None], ...] = (
+    ("robot arm", 6, ((0.057, 0.0595),)),
+    ("robot arm", 4, None),
+)
+
+
+def one(
+    name: str,
+    order: int | str,
+    level_factor: float | None,
+    args: Any,
+    ranges: tuple[tuple[float, float], ...] | None = None,
+) -> dict[str, Any]:
     from intervalsysid import examples
     from intervalsysid.data import load_data
     from intervalsysid.errors import InputError
@@ -49,7 +65,12 @@ def one(name: str, order: int | str, level_factor: float | None, args: Any) -> d
     path_fn, inp, out, _ = RECORDS[name]
     dt = 1 / 1024 if "flexible" in name else 1.0
     data = load_data(getattr(examples, path_fn)(), inputs=inp, outputs=out, dt=dt)
-    row: dict[str, Any] = {"record": name, "order": order, "level_factor": level_factor}
+    row: dict[str, Any] = {
+        "record": name,
+        "order": order,
+        "level_factor": level_factor,
+        "given_ranges": ranges,
+    }
     if order == "auto":
         dg = stabilization_diagram(data)
         order = dg.suggested_order
@@ -59,7 +80,11 @@ def one(name: str, order: int | str, level_factor: float | None, args: Any) -> d
         ident = identify(data, IdentifySettings(int(order)))
         level = level_factor * default_level(error_spectrum(data, ident.nominal))
     unc = UncertaintySettings(
-        bootstrap=args.bootstrap, calibration=args.calibration, level=level, jobs=args.jobs
+        bootstrap=args.bootstrap,
+        calibration=args.calibration,
+        level=level,
+        ranges=ranges,
+        jobs=args.jobs,
     )
     t0 = time.perf_counter()
     try:
@@ -97,26 +122,32 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--save", default=None)
     args = ap.parse_args()
+    plan: list[tuple[str, int | str, float | None, Any]] = [
+        (name, o, lf, None)
+        for name, (_, _, _, order) in RECORDS.items()
+        for o, lf in ((order, None), ("auto", None), (order, 3.0), ("auto", 3.0))
+    ]
+    plan[4:4] = [(name, o, None, rg) for name, o, rg in EXTRA]
     runs = []
-    for name, (_, _, _, order) in RECORDS.items():
-        for o, lf in ((order, None), ("auto", None), (order, 3.0), ("auto", 3.0)):
-            row = one(name, o, lf, args)
-            runs.append(row)
-            if "error" in row:
-                print(f"{name:24s} order {row['order']!s:9s} level x{lf}: error: {row['error']}")
-                continue
-            fams = ", ".join(
-                f"{k.replace('discrete_', 'd_').replace('continuous_', 'c_')} "
-                f"{'STABLE' if v['robust'] else 'no'} {v['margin']:.3g}"
-                + ("" if v["robust"] or v["mode_hz"] is None else f" @{v['mode_hz']:.4g}")
-                for k, v in row["families"].items()
-            )
-            print(
-                f"{name:24s} order {row['order']!s:9s} level x{lf}: fit {row['fit']:.1f} "
-                f"cv {row['cv_fit'] if row['cv_fit'] is None else round(row['cv_fit'], 1)} "
-                f"ranges {row['ranges']} bound {row['bound']:.3g} ({row['seconds']:.1f} s)\n"
-                f"    {fams}"
-            )
+    for name, o, lf, rg in plan:
+        row = one(name, o, lf, args, rg)
+        runs.append(row)
+        how = f"level x{lf}" if rg is None else "ranges " + ",".join(f"{a}:{b}" for a, b in rg)
+        if "error" in row:
+            print(f"{name:24s} order {row['order']!s:9s} {how}: error: {row['error']}")
+            continue
+        fams = ", ".join(
+            f"{k.replace('discrete_', 'd_').replace('continuous_', 'c_')} "
+            f"{'STABLE' if v['robust'] else 'no'} {v['margin']:.3g}"
+            + ("" if v["robust"] or v["mode_hz"] is None else f" @{v['mode_hz']:.4g}")
+            for k, v in row["families"].items()
+        )
+        print(
+            f"{name:24s} order {row['order']!s:9s} {how}: fit {row['fit']:.1f} "
+            f"cv {row['cv_fit'] if row['cv_fit'] is None else round(row['cv_fit'], 1)} "
+            f"ranges {row['ranges']} bound {row['bound']:.3g} ({row['seconds']:.1f} s)\n"
+            f"    {fams}"
+        )
     if args.save:
         with open(args.save, "w") as fh:
             json.dump(runs, fh, indent=1)

@@ -12,7 +12,8 @@ weighting, the default level and the 95 % quantile bound); then:
 - the figure ``docs/figures/robot_arm_validation.png`` shows the structure-2 envelope with
   both halves' spectra.
 
-Usage: ``python studies/robot_arm.py [--order 6] [--figure PATH]``.
+Usage: ``python studies/robot_arm.py [--order 6] [--weighting sk|levy] [--bound-kind
+constant|weight] [--weight-order 2] [--figure PATH]``.
 """
 
 from __future__ import annotations
@@ -36,11 +37,14 @@ from intervalsysid.pipeline import (
 )
 
 
-def experiment(order: int = 6, weighting: str = "sk") -> dict[str, Any]:
+def experiment(
+    order: int = 6, weighting: str = "sk", bound_kind: str = "constant", weight_order: int = 2
+) -> dict[str, Any]:
     data = load_data(robot_arm_path(), inputs="robot_arm_dat:1", outputs="robot_arm_dat:2", dt=1.0)
     half = data.samples // 2
     ident, val = data.segment(0, half), data.segment(half, data.samples)
-    res = quantify(ident, IdentifySettings(order), UncertaintySettings(weighting=weighting))
+    unc = UncertaintySettings(weighting=weighting, bound_kind=bound_kind, weight_order=weight_order)
+    res = quantify(ident, IdentifySettings(order), unc)
     g_val = np.fft.rfft(val.u[:, 0])
     g_val = np.fft.rfft(val.y[:, 0]) / g_val
     dG = res.nonparametric.magnitude(res.spectrum.frequency_hz)
@@ -52,6 +56,7 @@ def experiment(order: int = 6, weighting: str = "sk") -> dict[str, Any]:
         "ranges": [(r.lo_hz, r.hi_hz) for r in res.selection.ranges],
         "level": res.selection.level,
         "bound": res.nonparametric.value,
+        "bound_magnitude": (float(np.median(dG)), float(np.min(dG)), float(np.max(dG))),
         "bound_covered": res.nonparametric.covered_fraction,
         "fit_ident": float(res.identified.fit_percent[0]),
         "families": {},
@@ -107,14 +112,20 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--order", type=int, default=6)
     parser.add_argument("--weighting", default="sk")
+    parser.add_argument("--bound-kind", default="constant", choices=("constant", "weight"))
+    parser.add_argument("--weight-order", type=int, default=2)
     parser.add_argument("--figure", type=Path, default=None)
     args = parser.parse_args(argv)
-    out = experiment(args.order, args.weighting)
+    out = experiment(args.order, args.weighting, args.bound_kind, args.weight_order)
+    bound = out["bound"]
+    med, lo, hi = out["bound_magnitude"]
     print(
         f"first half: {out['n_points']} chosen points in "
         + ", ".join(f"{lo:.4f}-{hi:.4f}" for lo, hi in out["ranges"])
-        + f" (cycles/sample), level {out['level']:.3g}, |Delta G| {out['bound']:.3g} "
-        f"(covers {100 * out['bound_covered']:.1f} % outside the ranges), simulation fit "
+        + f" (cycles/sample), level {out['level']:.3g}, "
+        + ("|Delta G| " + (f"{bound:.3g}" if bound is not None else "weighted"))
+        + f" (median {med:.3g}, {lo:.3g} to {hi:.3g} on the grid; "
+        f"covers {100 * out['bound_covered']:.1f} % outside the ranges), simulation fit "
         f"{out['fit_ident']:.1f} %"
     )
     print(
