@@ -15,7 +15,11 @@ prints per family:
 - per discrete family, whether the true frequency response lies inside the family widened
   by the nonparametric bound ``|Delta G| = 5e-8``: the median share of frequencies
   covered, the share of runs covered at every frequency, the median width of the widened
-  envelope relative to ``|g0|``, and the share of runs with unbounded frequencies.
+  envelope relative to ``|g0|``, and the share of runs with unbounded frequencies;
+- with ``--bootstrap B --levels 0.8 0.9 0.95 0.99``, the calibration curve of the calibrated
+  families: each run's families sized at every level from its one bootstrap (the rule's
+  ratios, :mod:`intervalsysid.families.calibration_curve`), the share of runs holding the
+  actual parameters at each level with its Monte Carlo standard error.
 
 Usage: ``python studies/coverage.py [--seeds 100] [--halfwidths 20] [--jobs 2]``.
 """
@@ -64,6 +68,7 @@ class Config:
     calibration: str = "double"
     inner: int = 20
     calibration_draws: int = 60
+    levels: tuple[float, ...] = ()
 
 
 def one_run(seed: int, cfg: Config) -> dict[str, Any]:
@@ -133,6 +138,8 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
             "ratio": float(np.median(ratio)),
             "den_ratio": float(np.median(ratio[: b.size])),
         }
+    if cfg.bootstrap and cfg.levels:
+        curve_inputs(res, out, {"discrete_calibrated": p, "continuous_calibrated": ps})
     if cfg.responses:
         out["response"] = response_coverage(res, actual)
     if cfg.clusters:
@@ -142,6 +149,28 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
     out["perp_median"] = float(np.median(res.realizations.perp_ratio))
     out["perp_max"] = float(np.max(res.realizations.perp_ratio))
     return out
+
+
+def curve_inputs(res: Any, out: dict[str, Any], truths: dict[str, Any]) -> None:
+    """Per calibrated family: the actual parameters' box ratio and the rule's ratios.
+
+    The family at level ``L`` holds the actual parameters when the ratio is at most the
+    ``L`` quantile of the ratios (:func:`~intervalsysid.families.calibration_curve.
+    calibration_curve`); at the run's own level this must agree with ``inside``.
+    """
+    from intervalsysid.families.calibration_curve import box_ratio, calibration_ratios
+
+    ratios = calibration_ratios(res)
+    for name, truth in truths.items():
+        k = res.calibration[name].factor
+        r = box_ratio(res.families[name], truth, k)
+        if (r <= k * (1.0 + 1e-12)) != out[name]["inside"]:
+            raise RuntimeError(
+                f"seed {out['seed']}, {name}: box ratio {r!r} against k = {k!r} disagrees "
+                f"with the membership test ({out[name]['inside']})"
+            )
+        out[name]["truth_ratio"] = r
+        out[name]["ratios"] = ratios[name].tolist()
 
 
 def response_coverage(res: Any, actual: Any) -> dict[str, Any]:
@@ -202,7 +231,7 @@ def study(seeds: Sequence[int], cfg: Config, jobs: int) -> list[dict[str, Any]]:
     return [one_run(s, cfg) for s in seeds]
 
 
-def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise(runs: list[dict[str, Any]], levels: Sequence[float] = ()) -> dict[str, Any]:
     ok = [r for r in runs if "failed" not in r]
     out: dict[str, Any] = {"runs": len(runs), "failed": len(runs) - len(ok)}
     if ok and "factor" in ok[0]:
@@ -215,6 +244,13 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "ratio": float(np.median([r[name]["ratio"] for r in ok])),
             "den_ratio": float(np.median([r[name]["den_ratio"] for r in ok])),
         }
+        if levels and "truth_ratio" in ok[0][name]:
+            from intervalsysid.families.calibration_curve import calibration_curve
+
+            curve = calibration_curve(
+                [r[name]["truth_ratio"] for r in ok], [r[name]["ratios"] for r in ok], levels
+            )
+            out[name]["curve"] = curve.to_dict()
     if ok and "response" in ok[0]:
         out["response"] = {
             name: {
@@ -253,6 +289,32 @@ def print_table(label: str, s: dict[str, Any]) -> None:
             f"  {name:<24} {100 * f['inside']:>6.0f}% {100 * f['den']:>5.0f}% "
             f"{100 * f['num']:>5.0f}% {f['ratio']:>9.1f} {f['den_ratio']:>12.1f}"
         )
+
+
+def print_curve(s: dict[str, Any]) -> None:
+    """The calibration curve: delivered coverage at each stated level, +- its standard error."""
+    names = [n for n in CALIBRATED if "curve" in s.get(n, {})]
+    if not names:
+        return
+    print(
+        f"  {'calibration curve':<24} {'stated':>7} {'delivered':>10} {'+-SE':>6} "
+        f"{'rank promise':>12} {'median k':>9} {'k needed':>9}"
+    )
+    for name in names:
+        c = s[name]["curve"]
+        for lv, cov, se, pr, k, need in zip(
+            c["levels"],
+            c["coverage"],
+            c["standard_error"],
+            c["promised"],
+            c["median_factor"],
+            c["needed_factor"],
+            strict=True,
+        ):
+            print(
+                f"  {name:<24} {100 * lv:>6.0f}% {100 * cov:>9.1f}% {100 * se:>5.1f} "
+                f"{100 * pr:>11.1f}% {k:>9.3g} {need:>9.3g}"
+            )
 
 
 def print_responses(s: dict[str, Any]) -> None:
@@ -299,8 +361,17 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     parser.add_argument(
         "--warm-up", type=int, default=0, help="start the records in steady state (samples)"
     )
+    parser.add_argument(
+        "--levels",
+        type=float,
+        nargs="+",
+        default=(),
+        help="with --bootstrap: the calibration curve at these stated levels (0.8 0.9 0.95 0.99)",
+    )
     parser.add_argument("--save", type=Path, default=None, help="write the summaries as JSON")
     args = parser.parse_args(argv)
+    if args.levels and not args.bootstrap:
+        parser.error("--levels needs --bootstrap B (the calibrated families)")
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     results: dict[str, Any] = {}
     t0 = time.perf_counter()
@@ -318,8 +389,9 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 calibration=args.calibration,
                 inner=args.inner,
                 calibration_draws=args.calibration_draws,
+                levels=tuple(args.levels),
             )
-            s = summarise(study(seeds, cfg, args.jobs))
+            s = summarise(study(seeds, cfg, args.jobs), args.levels)
             label = (
                 f"weighting {w}, auto ranges {hw:g} half-widths, noise x{args.noise_scale:g}"
                 + (
@@ -337,6 +409,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             )
             print_table(label, s)
             print_responses(s)
+            print_curve(s)
             results[label] = s
     print(f"\n({time.perf_counter() - t0:.1f} s on {os.cpu_count()} CPU(s))", file=sys.stderr)
     if args.save:

@@ -28,6 +28,7 @@ def test_figures_exist_in_both_formats(demo_dir):
         "envelope_discrete_structure2",
         "clusters_discrete_structure2",
         "clusters_continuous_structure2",
+        "calibration_curve",
     ):
         png = demo_dir / f"{stem}.png"
         svg = demo_dir / f"{stem}.svg"
@@ -76,8 +77,8 @@ def test_report_is_self_contained(demo_dir):
     # nothing is fetched: every image is inline and there are no external links or scripts
     assert "http://" not in text and "https://" not in text and "<script" not in text
     assert (
-        text.count('src="data:image/png;base64,') == 10
-    )  # with the measured-against-simulated output
+        text.count('src="data:image/png;base64,') == 11
+    )  # with the measured-against-simulated output and the calibration curve
     for heading in (
         "Nominal model",
         "Interval models",
@@ -88,10 +89,31 @@ def test_report_is_self_contained(demo_dir):
         "Analysis of the families",
         "Families side by side",
         "Coverage study of the benchmark",
+        "Calibration curve",
         "Settings used",
     ):
         assert heading in text
     assert "discrete_calibrated" in text and "double-bootstrap" in text
+
+
+def test_report_shows_the_published_calibration_curve(demo_dir):
+    """The curve's table and figure come from the published study, not recomputed."""
+    from intervalsysid.examples.minimast import calibration_curve_study, coverage_study
+
+    text = (demo_dir / "report.html").read_text()
+    curves = calibration_curve_study()
+    assert set(curves) == {"noise x1 (the default)", "noise x3"}
+    for setting, conf in coverage_study()["configurations"].items():
+        # The curve's 95 % is the published row: the same study.
+        inside = conf["families"]["discrete_calibrated"]["inside"]
+        assert curves[setting]["discrete_calibrated"]["coverage"][2] == inside
+    for fams in curves.values():
+        assert set(fams) == {"discrete_calibrated", "continuous_calibrated"}
+        for c in fams.values():
+            assert c["levels"] == [0.8, 0.9, 0.95, 0.99] and c["runs"] == 100
+            for cov, se in zip(c["coverage"], c["standard_error"], strict=True):
+                assert f"{100 * cov:.0f} % &plusmn; {100 * se:.1f}" in text
+    assert "rule double" in text and "97.6 %" in text  # the rank's promise at 0.99
 
 
 def test_envelope_check_recomputed_from_result_json(demo_dir):
@@ -227,7 +249,7 @@ def test_report_renders_in_headless_chromium(demo_dir, tmp_path):
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.alt])"
         )
-        assert len(images) == 10
+        assert len(images) == 11
         assert all(done and width > 0 for done, width, _ in images), images
         tables = driver.execute_script("return document.querySelectorAll('table').length")
         assert tables >= 8

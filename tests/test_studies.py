@@ -24,3 +24,28 @@ def test_coverage_study_runs_and_counts(capsys):
         assert 0.0 <= summary[name]["inside"] <= 1.0
         assert summary[name]["ratio"] > 0
     assert "discrete_structure2" in capsys.readouterr().out
+
+
+def test_coverage_study_calibration_curve_is_published(tmp_path, capsys):
+    """One bootstrap per run sizes the calibrated families at every stated level; the
+    published study carries the curve."""
+    cov = _load("coverage")
+    pub = _load("publish_coverage")
+    saved = tmp_path / "curve.json"
+    args = ["--seeds", "1", "--jobs", "1", "--weightings", "sk", "--no-responses"]
+    args += ["--bootstrap", "20", "--calibration-draws", "10", "--inner", "5"]
+    results = cov.main([*args, "--levels", "0.8", "0.95", "0.99", "--save", str(saved)])
+    (summary,) = results.values()
+    for name in cov.CALIBRATED:
+        curve = summary[name]["curve"]
+        assert curve["levels"] == [0.8, 0.95, 0.99] and curve["runs"] == 1
+        # The run's own level (0.95) is the study's membership test.
+        assert curve["coverage"][1] == summary[name]["inside"]
+        assert curve["coverage"] == sorted(curve["coverage"])
+        assert curve["median_factor"] == sorted(curve["median_factor"])
+    assert "calibration curve" in capsys.readouterr().out
+    published = pub.collect([saved])
+    assert published["calibration_curve"]["rule"] == "double"
+    (curves,) = published["calibration_curve"]["configurations"].values()
+    assert set(curves) == set(cov.CALIBRATED)
+    assert "stated 99 %" in pub.curve_markdown(published)

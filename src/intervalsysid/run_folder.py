@@ -344,7 +344,11 @@ def figure_count(result: QuantifyResult, benchmark: DemoRun | None = None) -> in
 
     if isinstance(result, MultichannelResult):
         return 0
-    return len(figure_jobs(result, None if benchmark is None else {"noise": None}))
+    if benchmark is None:
+        return len(figure_jobs(result))
+    from .examples.minimast import calibration_curve_study
+
+    return len(figure_jobs(result, {"noise": None, "calibration_curve": calibration_curve_study()}))
 
 
 def write_analysis(

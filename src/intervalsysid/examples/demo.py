@@ -109,14 +109,19 @@ class DemoRun:
 
     @property
     def figure_inputs(self) -> dict[str, Any]:
-        """What the figures show of the benchmark: the actual response and the noise parts."""
+        """What the figures show of the benchmark: the actual response, the noise parts and
+        the calibration curve of the published coverage study (when it has one)."""
         rec = self.record
-        return {
+        out = {
             "actual_response": minimast.actual_system().frequency_response(
                 self.result.spectrum.frequency_hz
             ),
             "noise": (rec.noise_free_output, rec.process_noise_output, rec.measurement_noise),
         }
+        curve = minimast.calibration_curve_study()
+        if curve:
+            out["calibration_curve"] = curve
+        return out
 
     def summary(self) -> str:
         inside = ", ".join(

@@ -51,6 +51,7 @@ __all__ = [
     "ActualSystem",
     "MiniMastData",
     "actual_system",
+    "calibration_curve_study",
     "check_request",
     "coverage_study",
     "generate",
@@ -100,6 +101,24 @@ def coverage_study() -> dict[str, Any] | None:
     if not path.is_file():
         return None
     return json.loads(path.read_text(encoding="utf-8"))
+
+
+def calibration_curve_study() -> dict[str, Any] | None:
+    """The calibration curve of the published coverage study (``docs/calibration.md``).
+
+    ``{setting: {family: {"levels", "coverage", "standard_error", "promised",
+    "median_factor", "needed_factor", "runs"}}}`` (a
+    :class:`~intervalsysid.families.calibration_curve.CalibrationCurve` each), or None when
+    the published study has none.
+
+    Examples
+    --------
+    >>> curves = calibration_curve_study()
+    >>> sorted(curves), curves["noise x3"]["continuous_calibrated"]["levels"]
+    (['noise x1 (the default)', 'noise x3'], [0.8, 0.9, 0.95, 0.99])
+    """
+    curve = (coverage_study() or {}).get("calibration_curve") or {}
+    return curve.get("configurations") or None
 
 
 @dataclass(frozen=True)

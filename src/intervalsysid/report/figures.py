@@ -7,6 +7,7 @@ identical runs give identical files.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,6 +23,7 @@ __all__ = [
     "FIGURE_DPI",
     "FORMATS",
     "PNG_COLOURS",
+    "calibration_curve_figure",
     "cluster_figure",
     "envelope_figure",
     "error_figure",
@@ -407,3 +409,80 @@ def _time_unit(dt: float) -> str:
     ('sample', 's')
     """
     return "s" if frequency_unit(dt) == "Hz" else "sample"
+
+
+def calibration_curve_figure(curves: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> Any:
+    """A calibration curve: delivered against stated coverage, with the diagonal.
+
+    Parameters
+    ----------
+    curves : mapping
+        ``{setting: {family: curve}}``, each curve a
+        :meth:`~intervalsysid.families.calibration_curve.CalibrationCurve.to_dict`
+        (``levels``, ``coverage``, ``standard_error``, optionally ``promised``), as the
+        published coverage study keeps them: one colour per setting, one marker per family,
+        bars of +-1.96 Monte Carlo standard errors, and (``promised``, of the first curve
+        that has it) what the finite-sample rank of the calibration ratios promises.
+
+    Examples
+    --------
+    >>> curve = {"levels": [0.8, 0.95], "coverage": [0.78, 0.93],
+    ...          "standard_error": [0.04, 0.025]}
+    >>> fig = calibration_curve_figure({"noise x1": {"discrete_calibrated": curve}})
+    >>> fig.axes[0].get_xlabel()
+    'stated level'
+    """
+    fig, axes = _figure(size=(6.5, 5.0))
+    ax = axes[0, 0]
+    shown = [
+        (s, f, c)
+        for s, fams in curves.items()
+        for f, c in sorted(fams.items(), key=lambda fc: fc[0].startswith("continuous"))
+    ]
+    low = [
+        np.min(
+            np.r_[c["levels"], np.subtract(c["coverage"], 1.96 * np.asarray(c["standard_error"]))]
+        )
+        for _, _, c in shown
+    ]
+    lo = float(np.floor(20 * min([0.8, *low]) - 0.5) / 20)  # a margin below, on a 0.05 step
+    ax.plot([lo, 1.0], [lo, 1.0], color="0.5", lw=0.8, ls="--", label="delivered = stated")
+    markers = ("o", "s", "^", "D", "v")
+    families = list(dict.fromkeys(f for _, f, _ in shown))
+    settings = list(curves)
+    step = 0.004  # side by side at each level, not on top of each other
+    for i, (setting, family, c) in enumerate(shown):
+        x = np.asarray(c["levels"], dtype=float) + step * (i - (len(shown) - 1) / 2)
+        y = np.asarray(c["coverage"], dtype=float)
+        se = np.asarray(c["standard_error"], dtype=float)
+        ax.errorbar(
+            x,
+            y,
+            yerr=1.96 * se,
+            fmt=markers[families.index(family) % len(markers)],
+            color=f"C{settings.index(setting) % 10}",
+            ms=5,
+            capsize=2,
+            lw=0.9,
+            label=f"{setting}, {family}",
+        )
+    promised = [c for _, _, c in shown if c.get("promised")]
+    if promised:  # with few ratios the finite-sample rank promises less than the level
+        ax.plot(
+            promised[0]["levels"],
+            promised[0]["promised"],
+            ls="none",
+            marker="_",
+            ms=16,
+            mew=1.5,
+            color="0.25",
+            label="what the rank of the ratios promises",
+        )
+    ax.set_xlim(lo, 1.0 + step * len(shown))
+    ax.set_ylim(lo, 1.01)
+    ax.set_xlabel("stated level")
+    ax.set_ylabel("delivered coverage (bars: ±1.96 Monte Carlo SE)")
+    ax.set_title("Calibration curve of the calibrated families")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize="small")
+    return fig

@@ -427,7 +427,7 @@ def render_report(
                 ),
             )
         )
-    out.append(_side_by_side(record, bench, study))
+    out.append(_side_by_side(record, bench, study, figs))
     used = record.get("settings_used") or record.get("settings")
     if used:
         out.append("<h2>Settings used</h2>")
@@ -587,7 +587,10 @@ def _tables_1_to_3(record: Mapping[str, Any], bench: Mapping[str, Any]) -> str:
 
 
 def _side_by_side(
-    record: Mapping[str, Any], bench: Mapping[str, Any], study: Mapping[str, Any] | None
+    record: Mapping[str, Any],
+    bench: Mapping[str, Any],
+    study: Mapping[str, Any] | None,
+    figures: Mapping[str, Path] | None = None,
 ) -> str:
     """Every family next to each other: discrete and continuous, analysed or not."""
     analysis = record.get("analysis") or {}
@@ -645,6 +648,7 @@ def _side_by_side(
         )
     if study and membership:
         out.append(_study_table(study))
+        out.append(_curve_section(study, (figures or {}).get("calibration_curve")))
     return "\n".join(out)
 
 
@@ -680,6 +684,63 @@ def _study_table(study: Mapping[str, Any]) -> str:
             pct,
             left=2,
         )
+    )
+
+
+def _curve_section(study: Mapping[str, Any], figure: Path | None) -> str:
+    """The published study's calibration curve: delivered against stated coverage.
+
+    Examples
+    --------
+    >>> curve = {"levels": [0.8, 0.95], "coverage": [0.78, 0.93],
+    ...          "standard_error": [0.041, 0.026], "promised": [0.805, 0.951]}
+    >>> text = _curve_section({"seeds": 100, "calibration_curve": {"rule": "double",
+    ...     "configurations": {"noise x1": {"discrete_calibrated": curve}}}}, None)
+    >>> "78 % &plusmn; 4.1" in text and "<th>95 %</th>" in text
+    True
+    >>> _curve_section({}, None)
+    ''
+    """
+    curve = study.get("calibration_curve") or {}
+    confs = curve.get("configurations") or {}
+    shown = [
+        (s, f, c)
+        for s, fams in confs.items()
+        for f, c in sorted(fams.items(), key=lambda fc: fc[0].startswith("continuous"))
+    ]
+    if not shown:
+        return ""
+    levels = shown[0][2]["levels"]
+    rows = []
+    for setting, family, c in shown:
+        cells = [
+            _Raw(f"{100 * cov:.0f} % &plusmn; {100 * se:.1f}")
+            for cov, se in zip(c["coverage"], c["standard_error"], strict=True)
+        ]
+        rows.append([setting, family, *cells])
+    promised = shown[0][2].get("promised")
+    rule = curve.get("rule")
+    return (
+        "<h3>Calibration curve: the calibrated families sized at each stated level from the "
+        f"same bootstrap ({html.escape(str(study.get('seeds')))} seeds per setting"
+        + (f"; rule {html.escape(str(rule))}" if rule else "")
+        + "; docs/calibration.md)</h3>"
+        + _table(
+            ["setting", "family", *(f"{100 * lv:g} %" for lv in levels)],
+            rows,
+            left=2,
+        )
+        + "<p>Share of runs whose family at that level holds the actual parameters, "
+        "&plusmn; its Monte Carlo standard error sqrt(c (1 - c) / n)"
+        + (
+            "; the finite-sample rank of the factor's ratios promises "
+            + ", ".join(f"{100 * p:.1f} %" for p in promised)
+            + " at these levels"
+            if promised
+            else ""
+        )
+        + ".</p>"
+        + _figure(figure, "calibration curve: delivered against stated coverage, bars +-1.96 SE")
     )
 
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..parallel import default_jobs, process_pool, run_tasks, stop_pool, worker_state
 from .figures import (
+    calibration_curve_figure,
     cluster_figure,
     envelope_figure,
     error_figure,
@@ -30,7 +31,8 @@ def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None)
     ``noise`` (Fig. 5, with a benchmark), ``envelope_<family>`` for
     the discrete families (Fig. 7), ``clusters_<family>`` for structure 2 and the
     calibrated families (Fig. 8; the structure-1 clusters are in the record and the
-    report's tables).
+    report's tables), ``calibration_curve`` (with a benchmark whose published coverage
+    study has one: drawn from its numbers).
 
     Examples
     --------
@@ -44,6 +46,8 @@ def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None)
         names.append("noise")
     names += [f"envelope_{n}" for n in result.analysis if n.startswith("discrete")]
     names += [f"clusters_{n}" for n in result.analysis if n.endswith(("structure2", "calibrated"))]
+    if benchmark and benchmark.get("calibration_curve"):
+        names.append("calibration_curve")
     return names
 
 
@@ -60,6 +64,8 @@ def draw_figure(
         fig = noise_figure(result.spectrum.frequency_hz, *bench["noise"])
     elif name.startswith("envelope_"):
         fig = envelope_figure(result, name.removeprefix("envelope_"))
+    elif name == "calibration_curve":
+        fig = calibration_curve_figure(bench["calibration_curve"])
     else:
         fig = cluster_figure(result, name.removeprefix("clusters_"))
     save_figure(fig, Path(folder) / name)
