@@ -148,6 +148,8 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
     out["sv_decades"] = float(np.log10(sv[0] / sv[-1])) if sv[-1] > 0 else float("inf")
     out["perp_median"] = float(np.median(res.realizations.perp_ratio))
     out["perp_max"] = float(np.max(res.realizations.perp_ratio))
+    if cfg.bootstrap:
+        out["modes"] = modal_coverage(res, actual)
     return out
 
 
@@ -224,6 +226,28 @@ def clusters_hold_poles(res: Any) -> bool:
     return bool(np.all(clusters.contains(poles, tol=1e-9)))
 
 
+def modal_coverage(res: Any, actual: Any) -> dict[str, list[float]]:
+    """Per true mode: inside the calibrated modal intervals (frequency and damping), widths.
+
+    Each true mode (``log(z) / T`` of the actual upper poles) is compared with the
+    calibrated family's discrete entry of the nearest nominal pole
+    (``CalibratedFamilies.modes``); widths are relative to the true values.
+    """
+    modes = res.calibrated.modes["discrete"]["modes"]
+    out: dict[str, list[float]] = {"f_in": [], "zeta_in": [], "both": [], "wf": [], "wz": []}
+    for z in sorted(actual.poles[actual.poles.imag > 0], key=lambda z: abs(np.log(z))):
+        s = np.log(z) / actual.dt
+        f, zeta = abs(s) / (2 * np.pi), -s.real / abs(s)
+        md = min(modes, key=lambda e: abs(complex(*e["nominal_pole"]) - z))
+        (f_lo, f_hi), (z_lo, z_hi) = md["frequency_hz"], md["damping_ratio"]
+        out["f_in"].append(f_lo <= f <= f_hi)
+        out["zeta_in"].append(z_lo <= zeta <= z_hi)
+        out["both"].append(out["f_in"][-1] and out["zeta_in"][-1])
+        out["wf"].append((f_hi - f_lo) / f)
+        out["wz"].append((z_hi - z_lo) / zeta)
+    return out
+
+
 def study(seeds: Sequence[int], cfg: Config, jobs: int) -> list[dict[str, Any]]:
     if jobs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
@@ -267,6 +291,16 @@ def summarise(runs: list[dict[str, Any]], levels: Sequence[float] = ()) -> dict[
         }
     if ok and "clusters_hold_poles" in ok[0]:
         out["clusters_hold_poles"] = float(np.mean([r["clusters_hold_poles"] for r in ok]))
+    if ok and "modes" in ok[0]:  # seed x mode cases of the calibrated modal intervals
+        cases = {k: np.concatenate([r["modes"][k] for r in ok]) for k in ok[0]["modes"]}
+        out["modes"] = {
+            "both": float(np.mean(cases["both"])),
+            "frequency": float(np.mean(cases["f_in"])),
+            "damping": float(np.mean(cases["zeta_in"])),
+            "width_frequency": float(np.median(cases["wf"])),
+            "width_damping": float(np.median(cases["wz"])),
+            "cases": int(cases["both"].size),
+        }
     out["sv_decades"] = float(np.median([r["sv_decades"] for r in ok]))
     out["n_points"] = float(np.median([r["n_points"] for r in ok]))
     out["perp_median"] = float(np.median([r["perp_median"] for r in ok]))
@@ -288,6 +322,14 @@ def print_table(label: str, s: dict[str, Any]) -> None:
         print(
             f"  {name:<24} {100 * f['inside']:>6.0f}% {100 * f['den']:>5.0f}% "
             f"{100 * f['num']:>5.0f}% {f['ratio']:>9.1f} {f['den_ratio']:>12.1f}"
+        )
+    if "modes" in s:
+        m = s["modes"]
+        print(
+            f"  calibrated modal intervals: true frequency and damping inside in "
+            f"{100 * m['both']:.1f} % of {m['cases']} seed x mode cases (frequency "
+            f"{100 * m['frequency']:.1f} %, damping {100 * m['damping']:.1f} %), median "
+            f"relative widths {m['width_frequency']:.3g} and {m['width_damping']:.3g}"
         )
 
 

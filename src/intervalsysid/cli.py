@@ -719,12 +719,59 @@ class _Say:
         )
         sv = q.structures.singular_values["discrete_structure2"][1]
         c.print("Structure 2 singular values of Delta_d: " + " ".join(f"{v:.2e}" for v in sv))
+        self._calibrated_modes(q, sel.frequency_unit)
         if benchmark and "membership" in benchmark:
             inside = ", ".join(
                 f"{name.replace('_structure', ' s')}: {'inside' if v['inside'] else 'OUTSIDE'}"
                 for name, v in benchmark["membership"].items()
             )
             c.print(f"Actual model vs families: {inside}")
+
+    def _calibrated_modes(self, q: Any, unit: str) -> None:
+        """The calibrated family's modal intervals beside structure 3's ranges."""
+        cal = getattr(q, "calibrated", None)
+        modes = None if cal is None or not cal.modes else cal.modes["discrete"]["modes"]
+        if not modes:
+            return
+        from rich.table import Table
+
+        s3 = q.structure3.get("discrete", {}).get("modes", [])
+        table = Table(
+            title=f"Modal intervals of the calibrated family ({100 * cal.modes['level']:g} %, "
+            f"{cal.modes['method']}, from the redraws' poles) beside structure 3",
+            title_justify="left",
+        )
+        for col in (
+            "#",
+            f"f {unit}",
+            "interval",
+            "structure 3",
+            "zeta %",
+            "interval",
+            "structure 3",
+        ):
+            table.add_column(col, justify="right", no_wrap=True)
+
+        def span(r: Any, scale: float = 1.0, digits: int = 4) -> str:
+            return "-" if not r else f"[{scale * r[0]:.{digits}g}, {scale * r[1]:.{digits}g}]"
+
+        for i, md in enumerate(modes, 1):
+            # Structure 3's entry of the same nominal pole (both tables come from p0).
+            near = min(
+                s3,
+                key=lambda e: abs(complex(*e["nominal_pole"]) - complex(*md["nominal_pole"])),
+                default=None,
+            )
+            table.add_row(
+                str(i),
+                f"{md['nominal_frequency_hz']:.4f}",
+                span(md["frequency_hz"], digits=5),
+                span(near["frequency_hz"] if near else None, digits=5),
+                f"{100 * md['nominal_damping_ratio']:.3f}",
+                span(md["damping_ratio"], 100.0),
+                span(near["damping_ratio"] if near else None, 100.0),
+            )
+        self.console.print(table)
 
     @contextmanager
     def bars(self) -> Iterator[_Bars]:

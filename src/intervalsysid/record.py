@@ -430,6 +430,10 @@ def quantify_record(
         "continuous_num": jsonable(c2n),
     }
     out["structure3"] = jsonable(result.structure3)
+    # Beside structure 3: the calibrated family's modal intervals (from its redraws' poles).
+    out["calibrated_modes"] = (
+        None if result.calibrated is None else jsonable(result.calibrated.modes)
+    )
     out["calibration"] = (
         None
         if result.bootstrap is None

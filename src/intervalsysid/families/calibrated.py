@@ -33,6 +33,7 @@ from ..errors import InputError
 from ..identify.bootstrap import BootstrapDraws, bootstrap_nominal
 from ..interval.family import AffineFamily, AffinePolynomial
 from ..settings import UncertaintySettings
+from .calibrated_modes import calibrated_modes
 from .continuous import bilinear_deltas
 
 if TYPE_CHECKING:
@@ -338,11 +339,15 @@ class CalibratedFamilies:
         How each was sized (:class:`Calibration`), same keys.
     bootstrap : BootstrapDraws
         The re-identified redraws behind them.
+    modes : dict or None
+        Per-mode frequency and damping intervals from the redraws' poles
+        (:func:`~intervalsysid.families.calibrated_modes.calibrated_modes`).
     """
 
     families: dict[str, AffineFamily]
     calibration: dict[str, Calibration]
     bootstrap: BootstrapDraws
+    modes: dict[str, Any] | None = None
 
     @property
     def warnings(self) -> list[str]:
@@ -472,4 +477,13 @@ def calibrate(
         inner=inner_s,
         inner_of=inner_of_s,
     )
-    return CalibratedFamilies(families, calibration, draws)
+    # Modal intervals from the same redraws, at the same level (calibrated_modes).
+    modes = calibrated_modes(
+        draws.parameters,
+        nominal.parameters(),
+        nominal.order,
+        data.dt,
+        unc.coverage_level,
+        *draws.second_level(),
+    )
+    return CalibratedFamilies(families, calibration, draws, modes)

@@ -319,6 +319,9 @@ def render_report(
                     ),
                 )
             )
+        cm = record.get("calibrated_modes")
+        if cm and cm.get("discrete"):
+            out.append(_calibrated_modes_section(cm, fu))
     npb = record.get("nonparametric")
     if npb:
         out.append("<h2>Nonparametric bound</h2>")
@@ -439,6 +442,43 @@ def render_report(
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head>"
         f"<body>\n{body}\n</body></html>\n"
+    )
+
+
+def _calibrated_modes_section(cm: Mapping[str, Any], fu: str) -> str:
+    """The calibrated family's modal intervals (``result.json`` ``calibrated_modes``)."""
+    source = "the redraws' poles" if cm.get("source") == "redraws" else "the family's box"
+    rows = (
+        [
+            k + 1,
+            md["nominal_frequency_hz"],
+            _range(md["frequency_hz"]),
+            md["nominal_damping_ratio"],
+            _range(md["damping_ratio"]),
+            _Raw(_fmt(md["factor"], 3)),
+        ]
+        for k, md in enumerate(cm["discrete"]["modes"])
+    )
+    return "".join(
+        [
+            f"<h3>Calibrated family: modal intervals ({_fmt(100 * cm['level'], 3)} %, "
+            f"from {source})</h3>",
+            f"<p>{html.escape(cm['rule'])} ({html.escape(cm['method'])}, {cm['draws']} "
+            "redraws). Each mode's pair of intervals holds its frequency and damping together "
+            "at the stated level; structure 3 above gives ranges over the realised models, "
+            "which carry no level.</p>",
+            _table(
+                [
+                    "mode",
+                    f"nominal frequency ({fu})",
+                    f"frequency ({fu})",
+                    "nominal damping ratio",
+                    "damping ratio",
+                    "factor k",
+                ],
+                rows,
+            ),
+        ]
     )
 
 
