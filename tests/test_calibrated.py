@@ -158,3 +158,54 @@ def test_double_factor_of_several_channels_takes_every_channel_block():
     inner_s = [x + (s - c) for x, s, c in zip(inner, shifted, centres, strict=True)]
     k_far, _ = double_factor(inner_s, shifted, p0, m, 0.9, np.ones(m), ones, channels=2)
     assert k_far > 5 * k_joint
+
+
+def _biased_draws(seed=4, B=400):
+    """Draws about an estimate p0 with a known mean offset (a bias estimate) and spread."""
+    rng = np.random.default_rng(seed)
+    p0 = np.array([-1.2, 0.5, 0.3, 0.1])
+    bias = np.array([2e-3, -1e-3, 5e-4, 0.0])
+    spread = np.array([1e-3, 1e-3, 2e-4, 2e-4])
+    return p0, bias, p0 + bias + spread * rng.standard_normal((B, 4))
+
+
+def test_bias_rules_keep_the_nominal_model_a_member():
+    p0, _, draws = _biased_draws()
+    for rule in ("rms", "correct", "widen"):
+        fam, cal = calibrated_family(draws, p0, order=2, dt=1.0, level=0.5, bias=rule)
+        assert parameter_contains(fam, p0), rule
+        assert cal.bias_rule == rule and cal.bias_to_spread > 1.5  # 2e-3 against 1e-3
+
+
+def test_the_corrected_box_is_centred_on_the_bias_corrected_estimate():
+    from intervalsysid.families.structures import parameter_coordinates
+
+    p0, _, draws = _biased_draws()
+    # At 99 % the box about the corrected estimate already holds p0: no extension.
+    fam, cal = calibrated_family(draws, p0, order=2, dt=1.0, level=0.99, bias="correct")
+    corrected = p0 - (draws.mean(axis=0) - p0)
+    _, b = parameter_coordinates(fam, corrected)
+    mid = (fam.denominator.upper + fam.denominator.lower) / 2
+    np.testing.assert_allclose(b, mid, atol=1e-12)
+    half = (fam.denominator.upper - fam.denominator.lower) / 2
+    sd = np.linalg.svd(draws[:, :2] - draws[:, :2].mean(axis=0), compute_uv=False)
+    np.testing.assert_allclose(np.sort(half), np.sort(cal.factor * sd / np.sqrt(len(draws))))
+
+
+def test_the_widened_box_adds_the_bias_to_each_half_width():
+    p0, _, draws = _biased_draws()
+    _, cal_r = calibrated_family(draws, p0, order=2, dt=1.0, level=0.9, bias="rms")
+    wide, cal_w = calibrated_family(draws, p0, order=2, dt=1.0, level=0.9, bias="widen")
+    # Symmetric about p0, and wider than k standard deviations by the bias along the axis.
+    np.testing.assert_allclose(wide.denominator.lower, -wide.denominator.upper)
+    dev = draws[:, :2] - p0[:2]
+    sd_axes = np.linalg.svd(dev - dev.mean(axis=0), full_matrices=False)[2]
+    along = np.abs(dev.mean(axis=0) @ sd_axes.T)
+    assert np.all(np.sort(wide.denominator.upper) >= np.sort(along) - 1e-15)
+    assert cal_w.factor < cal_r.factor  # the bias no longer has to be covered by k
+
+
+def test_an_unknown_bias_rule_is_refused():
+    p0, _, draws = _biased_draws()
+    with pytest.raises(InputError, match="unknown bias rule"):
+        calibrated_family(draws, p0, order=2, dt=1.0, bias="shrink")

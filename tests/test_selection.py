@@ -76,7 +76,7 @@ def test_bad_ranges(spec_and_modes, ranges, message):
 
 def test_range_with_points_but_none_above_the_level(spec_and_modes):
     spec, _ = spec_and_modes
-    with pytest.raises(InputError, match=r"\(9 point\(s\) inside.*lower --bound"):
+    with pytest.raises(InputError, match=r"\(9 point\(s\) inside.*lower --level"):
         choose_frequencies(spec, 1e-6, ranges=[(2.0, 2.2)])
 
 

@@ -58,7 +58,9 @@ def test_order_20_with_noise_runs_end_to_end_and_fits_exactly():
     assert nearest(res.nominal.poles, poles).max() < 1e-2
     assert res.realizations.n_points > 0
     assert np.all(res.realizations.fit_error < 1e-8)
-    assert res.nominal_refit_error < 1e-6
+    # R(nominal) = p0 to the realisation's conditioning: at order 20 rounding alone (BLAS
+    # threads, the order of a sum) moves it between 1.5e-7 and 1.8e-6.
+    assert res.nominal_refit_error < 1e-5
     s2 = res.families["discrete_structure2"]
     assert all(
         parameter_contains(s2, res.nominal.parameters() + dp) for dp in res.realizations.delta_p

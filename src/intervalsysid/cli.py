@@ -663,6 +663,13 @@ class _Say:
             f"OKID observer order {nom.observer_order}, ERA Hankel "
             f"{nom.hankel_rows} x {nom.hankel_cols} blocks"
         )
+        ref = getattr(nom, "refinement", None)
+        if ref:
+            c.print(
+                f"Refined by output error: squared output error {ref['cost_initial']:.4g} at "
+                f"ERA's poles -> {ref['cost']:.4g} ({ref['iterations']} evaluations"
+                f"{'' if ref['converged'] else ', not converged'})"
+            )
         table = Table(title="Identified modes", title_justify="left")
         for col in ("#", f"frequency {unit}", "damping %", "|z|", "EMAC", "MSV"):
             table.add_column(col, justify="right")

@@ -141,6 +141,7 @@ def nominal_record(model: NominalModel) -> dict[str, Any]:
             "D_std": jsonable(ft.get("D_std")),
         },
         "modes": [mode_record(m) for m in model.modes],
+        "refinement": jsonable(model.refinement) if model.refinement else None,
     }
 
 

@@ -239,9 +239,10 @@ def choose_frequencies(
             if idx.size == 0:
                 n_in = int(np.sum(inside & spectrum.valid))
                 raise InputError(
-                    f"range {lo:g}:{hi:g} {unit} has no DFT point where |g_e| exceeds the bound "
+                    f"range {lo:g}:{hi:g} {unit} has no DFT point where |g_e| exceeds the level "
                     f"{lv:.3g} ({n_in} point(s) inside, resolution "
-                    f"{spectrum.resolution_hz:.3g} {unit}): widen it, lower --bound, or drop it"
+                    f"{spectrum.resolution_hz:.3g} {unit}): widen it, lower --level (or "
+                    "--bound), or drop it"
                 )
             chosen.append(FrequencyRange(float(lo), float(hi), idx, "given"))
         method = "ranges"
@@ -249,9 +250,18 @@ def choose_frequencies(
         chosen, notes = auto_ranges(spectrum, lv, modes or [], gap, max_halfwidths, min_bins)
         method = "auto"
         if not chosen:
+            # Modes outside the excited band: then the level is not the cause.
+            unexcited = [n.split(":")[0].removeprefix("mode at ") for n in notes if "excited" in n]
+            why = (
+                f" ({', '.join(unexcited)} lie outside the input's excited band: the record "
+                "does not determine them)"
+                if unexcited
+                else ""
+            )
             raise InputError(
-                f"no identified mode has a model error above the bound {lv:.3g}: nothing to "
-                "treat as parametric uncertainty; lower --bound or give --ranges"
+                f"no identified mode has a model error above the level {lv:.3g}{why}: "
+                "nothing to treat as parametric uncertainty; lower --level (or --bound) or "
+                "give --ranges"
             )
     indices = np.unique(np.concatenate([r.indices for r in chosen])).astype(np.int64)
     for rg in chosen:
@@ -328,7 +338,7 @@ def auto_ranges(
             continue
         if near.size == 0 or not np.any(above[near]):
             notes.append(
-                f"mode at {fn:.4g} {unit}: |g_e| does not exceed the bound {level:.3g} near it, "
+                f"mode at {fn:.4g} {unit}: |g_e| does not exceed the level {level:.3g} near it, "
                 "no parametric range"
             )
             continue

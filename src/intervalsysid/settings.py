@@ -157,6 +157,14 @@ class IdentifySettings:
         default=None,
         metadata=_opt("ERA block columns (default: see docs/identification.md).", type=int),
     )
+    refine: str = field(
+        default="none",
+        metadata=_opt(
+            "Refine the OKID/ERA model by output error (oe: least squares of the simulated "
+            "output, one input and one output; see docs/identification.md), or not (none).",
+            choices=("none", "oe"),
+        ),
+    )
 
     def to_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -282,6 +290,15 @@ class UncertaintySettings:
     calibration_draws: int = field(
         default=40,
         metadata=_opt("Double bootstrap: how many redraws get a second level.", type=int),
+    )
+    bias_rule: str = field(
+        default="rms",
+        metadata=_opt(
+            "How the calibrated box treats the bootstrap's bias estimate: widths from the "
+            "RMS deviation (rms), centre bias-corrected (correct), or widths plus the bias "
+            "(widen); see docs/calibration.md.",
+            choices=("rms", "correct", "widen"),
+        ),
     )
     jobs: int | None = field(
         default=None,

@@ -87,6 +87,7 @@ def identify(
             observer_order=settings.observer_order,
             hankel_rows=settings.hankel_rows,
             hankel_cols=settings.hankel_cols,
+            refine=settings.refine,
         )
     with timer.stage("simulation fit"):
         fit = fit_percent(nominal, data)
@@ -152,6 +153,7 @@ def cross_validated_fit(
             observer_order=settings.observer_order,
             hankel_rows=settings.hankel_rows,
             hankel_cols=settings.hankel_cols,
+            refine=settings.refine,
         )
     except InputError as exc:
         return None, (

@@ -42,13 +42,28 @@ if TYPE_CHECKING:
     from .build import StructureFamilies
 
 __all__ = [
+    "BIAS_RULES",
     "CalibratedFamilies",
     "Calibration",
     "calibrate",
     "calibrated_family",
     "double_factor",
+    "double_ratios",
     "loo_factor",
+    "size_calibrated",
 ]
+
+BIAS_RULES = ("rms", "correct", "widen")
+"""How a calibrated box treats the bootstrap's estimate of the estimator's bias ``b``, the
+mean of the draws' deviations from the estimate (docs/calibration.md):
+
+- ``rms``: centred on the estimate, widths from the RMS deviation about it (a bias only
+  widens the box);
+- ``correct``: centred on the estimate minus ``b`` (the bias-corrected estimate), widths
+  from the standard deviation, and extended to hold the estimate itself (the nominal model
+  stays a member);
+- ``widen``: centred on the estimate, each half-width ``k`` standard deviations plus the
+  bias along that axis."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +85,11 @@ class Calibration:
         ``"leave-one-out"`` or ``"double bootstrap"``.
     double_coverage : float or None
         Double bootstrap: share of the redrawn records whose own box holds ``p0`` at ``k``.
+    bias_rule : str
+        One of :data:`BIAS_RULES`.
+    bias_to_spread : float
+        The largest ratio, over the box's axes, of the bootstrap's bias estimate to the
+        draws' standard deviation along that axis.
     """
 
     level: float
@@ -79,6 +99,8 @@ class Calibration:
     rule: str
     method: str = "leave-one-out"
     double_coverage: float | None = None
+    bias_rule: str = "rms"
+    bias_to_spread: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -89,6 +111,8 @@ class Calibration:
             "loo_coverage": self.loo_coverage,
             "double_coverage": self.double_coverage,
             "rule": self.rule,
+            "bias_rule": self.bias_rule,
+            "bias_to_spread": self.bias_to_spread,
         }
 
 
@@ -123,15 +147,72 @@ def _ratio(x: NDArray[np.float64], U: NDArray[np.float64], rms: NDArray[np.float
     return float(np.max(c / rms[spread]))
 
 
-def _loo_ratios(deviations: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+def _box(
+    dev: NDArray[np.float64], bias: str = "rms"
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The box of deviations ``dev`` (rows, about the estimate) under a bias rule: its axes
+    (columns), the spread along each and the bias estimate along each (zero for ``rms``)."""
+    if bias == "rms":
+        U, spread = _axes(dev)
+        return U, spread, np.zeros(U.shape[1])
+    b = dev.mean(axis=0) if dev.shape[0] else np.zeros(dev.shape[1])
+    U, spread = _axes(dev - b[None, :])
+    return U, spread, b @ U
+
+
+def _box_ratio(
+    x: NDArray[np.float64],
+    U: NDArray[np.float64],
+    spread: NDArray[np.float64],
+    c: NDArray[np.float64],
+    bias: str = "rms",
+) -> float:
+    """The smallest ``k`` whose box (see :func:`_box`) holds the deviation ``x``."""
+    if bias == "rms":
+        return _ratio(x, U, spread)
+    if bias == "correct":
+        # Centred on -b: |U^T (x + b)| <= k s.
+        return _ratio(x + U @ c, U, spread)
+    if not spread.size or not np.any(spread > 0):
+        return 0.0
+    keep = spread > _STRUCTURAL * np.max(spread)
+    excess = np.maximum(np.abs(x @ U)[keep] - np.abs(c[keep]), 0.0)
+    return float(np.max(excess / spread[keep]))
+
+
+def _box_bounds(
+    k: float, spread: NDArray[np.float64], c: NDArray[np.float64], bias: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lower and upper bounds of the box's coordinates at factor ``k``."""
+    spread = spread.copy()
+    if spread.size and np.max(spread) > 0:  # structural axes: no spread, no bound
+        structural = spread <= _STRUCTURAL * np.max(spread)
+        spread[structural] = 0.0
+        c = np.where(structural, 0.0, c)
+    if bias == "correct":
+        # Extended to hold 0, the estimate itself: the nominal model stays a member.
+        return np.minimum(-c - k * spread, 0.0), np.maximum(-c + k * spread, 0.0)
+    if bias == "widen":
+        half = k * spread + np.abs(c)
+        return -half, half
+    return -k * spread, k * spread
+
+
+def _bias_rule(bias: str) -> str:
+    if bias not in BIAS_RULES:
+        raise InputError(f"unknown bias rule '{bias}': use --bias-rule {', '.join(BIAS_RULES)}")
+    return bias
+
+
+def _loo_ratios(deviations: list[NDArray[np.float64]], bias: str = "rms") -> NDArray[np.float64]:
     B = deviations[0].shape[0]
     ratios = np.zeros(B)
     for j in range(B):
         keep = np.arange(B) != j
         r = 0.0
         for dev in deviations:
-            U, rms = _axes(dev[keep])
-            r = max(r, _ratio(dev[j], U, rms))
+            U, spread, c = _box(dev[keep], bias)
+            r = max(r, _box_ratio(dev[j], U, spread, c, bias))
         ratios[j] = r
     return ratios
 
@@ -150,34 +231,35 @@ def _quantile_factor(ratios: NDArray[np.float64], level: float) -> tuple[float, 
     return k, float(np.mean(r <= k))
 
 
-def double_factor(
+def double_ratios(
     inner: list[NDArray[np.float64]],
     inner_of: ArrayLike | None,
     p0: NDArray[np.float64],
     order: int,
-    level: float,
     den_scale: NDArray[np.float64],
     num_scale: NDArray[np.float64],
     channels: int = 1,
-) -> tuple[float, float]:
-    """Double-bootstrap factor: the ``level`` quantile of how far ``p0`` lies, in units of
-    each redrawn record's own bootstrap box (see :func:`calibrated_family`).
+    bias: str = "rms",
+) -> NDArray[np.float64]:
+    """The double bootstrap's ratios: per redrawn record with a second level, the smallest
+    factor of the box its own redraws build around its estimate (``bias`` rule) that holds
+    ``p0``, the truth of the redrawn records.
 
     The box has its own principal axes for the denominator and for the numerator, or, with
     ``channels > 1`` (a ``q x r`` model, ``channels = q r``), for each channel's numerator
     (the numerator coefficients then fall into ``channels`` equal consecutive blocks, as in
-    :func:`~intervalsysid.families.matrix.matrix_calibrated_family`).
+    :func:`~intervalsysid.families.matrix.matrix_calibrated_family`).  Records with fewer
+    than two second-level redraws are left out.
 
     Examples
     --------
-    >>> rng = np.random.default_rng(0)
     >>> p0 = np.array([0.5, 0.2])
-    >>> centres = p0 + 0.01 * rng.standard_normal((30, 2))
-    >>> inner = [c + 0.01 * rng.standard_normal((20, 2)) for c in centres]
-    >>> k, coverage = double_factor(inner, centres, p0, 1, 0.9, np.ones(1), np.ones(1))
-    >>> bool(k > 0), bool(coverage >= 0.9)
-    (True, True)
+    >>> centre = p0 + np.array([0.02, 0.0])  # a redrawn record's estimate
+    >>> rows = centre + np.array([[0.01, 0.01], [-0.01, -0.01], [0.01, -0.01], [-0.01, 0.01]])
+    >>> double_ratios([rows], [centre], p0, 1, np.ones(1), np.ones(1)).round(6).tolist()
+    [2.0]
     """
+    bias = _bias_rule(bias)
     centres = np.atleast_2d(np.asarray(inner_of, dtype=float))
     m = int(order)
     width = (centres.shape[1] - m) // int(channels)
@@ -194,18 +276,47 @@ def double_factor(
         x = p0 - c
         r = 0.0
         for blk, scale in blocks:
-            U, rms = _axes(dev[:, blk] / scale)
-            r = max(r, _ratio(x[blk] / scale, U, rms))
+            U, spread, cb = _box(dev[:, blk] / scale, bias)
+            r = max(r, _box_ratio(x[blk] / scale, U, spread, cb, bias))
         ratios.append(r)
+    return np.array(ratios)
+
+
+def double_factor(
+    inner: list[NDArray[np.float64]],
+    inner_of: ArrayLike | None,
+    p0: NDArray[np.float64],
+    order: int,
+    level: float,
+    den_scale: NDArray[np.float64],
+    num_scale: NDArray[np.float64],
+    channels: int = 1,
+    bias: str = "rms",
+) -> tuple[float, float]:
+    """Double-bootstrap factor: the ``level`` quantile of :func:`double_ratios`.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> p0 = np.array([0.5, 0.2])
+    >>> centres = p0 + 0.01 * rng.standard_normal((30, 2))
+    >>> inner = [c + 0.01 * rng.standard_normal((20, 2)) for c in centres]
+    >>> k, coverage = double_factor(inner, centres, p0, 1, 0.9, np.ones(1), np.ones(1))
+    >>> bool(k > 0), bool(coverage >= 0.9)
+    (True, True)
+    """
+    ratios = double_ratios(inner, inner_of, p0, order, den_scale, num_scale, channels, bias)
     if len(ratios) < 10:
         raise InputError(
             f"only {len(ratios)} redraws carry a second level: too few to set the double-"
             "bootstrap factor; raise --calibration-draws"
         )
-    return _quantile_factor(np.array(ratios), level)
+    return _quantile_factor(ratios, level)
 
 
-def loo_factor(deviations: list[NDArray[np.float64]], level: float) -> tuple[float, float]:
+def loo_factor(
+    deviations: list[NDArray[np.float64]], level: float, bias: str = "rms"
+) -> tuple[float, float]:
     """Leave-one-out factor ``k`` for blocks of deviations (rows = draws) sized jointly.
 
     Parameters
@@ -214,6 +325,8 @@ def loo_factor(deviations: list[NDArray[np.float64]], level: float) -> tuple[flo
         One ``(B, n_i)`` array per independently rotated block (e.g. denominator and
         numerator); a draw is inside when it is inside every block's box.
     level : float
+    bias : str
+        One of :data:`BIAS_RULES`.
 
     Returns
     -------
@@ -226,7 +339,7 @@ def loo_factor(deviations: list[NDArray[np.float64]], level: float) -> tuple[flo
     >>> 1.8 < k < 2.2, cov >= 0.95
     (True, True)
     """
-    return _quantile_factor(_loo_ratios(deviations), level)
+    return _quantile_factor(_loo_ratios(deviations, _bias_rule(bias)), level)
 
 
 def calibrated_family(
@@ -240,6 +353,7 @@ def calibrated_family(
     num_scale: ArrayLike | None = None,
     inner: list[NDArray[np.float64]] | None = None,
     inner_of: ArrayLike | None = None,
+    bias: str = "rms",
 ) -> tuple[AffineFamily, Calibration]:
     """The calibrated family of bootstrap draws ``parameters`` (rows, Eq. 16 order).
 
@@ -256,10 +370,13 @@ def calibrated_family(
     spread a single record's bootstrap shows may be smaller than the spread of estimates
     across records.
 
+    ``bias`` (:data:`BIAS_RULES`) says how the box treats the bootstrap's estimate of the
+    estimator's bias; every rule is calibrated the same way, by the ratios of its own box.
+
     Raises
     ------
     InputError
-        A level outside (0, 1), or too few draws.
+        A level outside (0, 1), too few draws, or an unknown bias rule.
 
     Examples
     --------
@@ -282,35 +399,46 @@ def calibrated_family(
     cd = np.ones(m) if den_scale is None else np.asarray(den_scale, dtype=float)
     cn = np.ones(P.shape[1] - m) if num_scale is None else np.asarray(num_scale, dtype=float)
     dd, dn = dev[:, :m] / cd, dev[:, m:] / cn
-    k, loo = loo_factor([dd, dn], lv)
+    bias = _bias_rule(bias)
+    k, loo = loo_factor([dd, dn], lv, bias)
     rule_name = "leave-one-out"
     double_coverage = None
     if inner is not None:
-        k, double_coverage = double_factor(inner, inner_of, p0, m, lv, cd, cn)
+        k, double_coverage = double_factor(inner, inner_of, p0, m, lv, cd, cn, bias=bias)
         rule_name = "double bootstrap"
-        loo = float(np.mean(_loo_ratios([dd, dn]) <= k))
-    Ud, sd = _axes(dd)
-    Un, sn = _axes(dn)
-    for rms in (sd, sn):  # structural axes: no spread, no bound
-        if rms.size and np.max(rms) > 0:
-            rms[rms <= _STRUCTURAL * np.max(rms)] = 0.0
+        loo = float(np.mean(_loo_ratios([dd, dn], bias) <= k))
+    Ud, sd, cdb = _box(dd, bias)
+    Un, sn, cnb = _box(dn, bias)
+    lo_d, hi_d = _box_bounds(k, sd, cdb, bias)
+    lo_n, hi_n = _box_bounds(k, sn, cnb, bias)
     den0 = np.concatenate([[1.0], p0[:m]])
     num0 = p0[m:]
     fam = AffineFamily(
         domain,  # type: ignore[arg-type]
         dt,
-        AffinePolynomial(num0, (Un * cn[:, None]).T.copy(), -k * sn, k * sn),
-        AffinePolynomial(
-            den0, np.hstack([np.zeros((m, 1)), (Ud * cd[:, None]).T]), -k * sd, k * sd
-        ),
+        AffinePolynomial(num0, (Un * cn[:, None]).T.copy(), lo_n, hi_n),
+        AffinePolynomial(den0, np.hstack([np.zeros((m, 1)), (Ud * cd[:, None]).T]), lo_d, hi_d),
         name="calibrated",
     )
+    # The bias estimate against the spread, whatever the rule (the rms box ignores it).
+    bias_to_spread = 0.0
+    for block in (dd, dn):
+        _, spread, c = _box(block, "correct")
+        live = spread > _STRUCTURAL * max(float(np.max(spread, initial=0.0)), 1e-300)
+        if np.any(live):
+            bias_to_spread = max(bias_to_spread, float(np.max(np.abs(c[live]) / spread[live])))
     how = (
         "the leave-one-out ratios (joint coverage of held-out draws)"
         if inner is None
         else f"the double-bootstrap ratios ({len(inner)} redraws, each redrawn again: how often "
         "a redrawn record's own box holds p0)"
     )
+    box = {
+        "rms": "bounds +-k times the RMS deviation along each axis",
+        "correct": "centred on p0 minus the draws' mean deviation (the bias-corrected "
+        "estimate), bounds +-k standard deviations along each axis, extended to hold p0",
+        "widen": "bounds +-(k standard deviations + the draws' mean deviation) along each axis",
+    }[bias]
     cal = Calibration(
         level=lv,
         factor=k,
@@ -318,11 +446,12 @@ def calibrated_family(
         loo_coverage=loo,
         rule=(
             "principal axes of the bootstrap deviations p* - p0 (numerator and denominator "
-            "apart), bounds +-k times the RMS deviation along each axis, k the "
-            f"{100 * lv:g} % quantile of {how}"
+            f"apart), {box}, k the {100 * lv:g} % quantile of {how}"
         ),
         method=rule_name,
         double_coverage=double_coverage,
+        bias_rule=bias,
+        bias_to_spread=bias_to_spread,
     )
     return fam, cal
 
@@ -364,6 +493,13 @@ class CalibratedFamilies:
                 f"{draws.unstable} of {draws.draws} bootstrap redraws identified an unstable "
                 "model (kept in the calibrated families)"
             )
+        if draws.estimator == "oe-refit":
+            out.append(
+                "the calibrated families of a model refined by output error held the actual "
+                "Mini-Mast parameters in 77 % of records at a stated 95 % (the bootstrap saw "
+                "0.5 to 0.7 of that estimator's spread; docs/calibration.md): for calibrated "
+                "intervals prefer --refine none"
+            )
         return out
 
     def summary(self) -> str:
@@ -377,6 +513,70 @@ class CalibratedFamilies:
 
     def __repr__(self) -> str:
         return f"<CalibratedFamilies: {self.summary().splitlines()[0]}>"
+
+
+def size_calibrated(
+    draws: BootstrapDraws,
+    nominal: NominalModel,
+    structures: StructureFamilies,
+    level: float = 0.95,
+    bias: str = "rms",
+) -> tuple[dict[str, AffineFamily], dict[str, Calibration]]:
+    """The calibrated families (discrete, and continuous by the bilinear map) of ``draws``.
+
+    The sizing half of :func:`calibrate`: a study can size the families of one bootstrap at
+    several levels or bias rules without redrawing.  The double bootstrap is used when the
+    draws carry a second level, else leave-one-out.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> cal = calibrate(res.data, res.nominal, res.structures,
+    ...                 UncertaintySettings(bootstrap=20, calibration="loo", jobs=1))
+    >>> fams, how = size_calibrated(cal.bootstrap, res.nominal, res.structures, 0.9, "widen")
+    >>> how["discrete_calibrated"].bias_rule, how["discrete_calibrated"].level
+    ('widen', 0.9)
+    """
+    p0 = nominal.parameters()
+    m = nominal.order
+    dt = nominal.dt
+    p_s0, cd, cn = structures.p_s0, structures.den_scale, structures.num_scale
+    families: dict[str, AffineFamily] = {}
+    calibration: dict[str, Calibration] = {}
+    families["discrete_calibrated"], calibration["discrete_calibrated"] = calibrated_family(
+        draws.parameters,
+        p0,
+        m,
+        "z",
+        dt,
+        level,
+        inner=draws.inner,
+        inner_of=draws.inner_parameters_of,
+        bias=bias,
+    )
+
+    def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        deltas = bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, nominal.num_degree, dt)[1]
+        return p_s0[None, :] + deltas
+
+    inner, inner_of = draws.second_level()
+    inner_s = None if inner is None else [to_s(r) for r in inner]
+    inner_of_s = None if inner_of is None else to_s(inner_of)
+    families["continuous_calibrated"], calibration["continuous_calibrated"] = calibrated_family(
+        to_s(draws.parameters),
+        p_s0,
+        m,
+        "s",
+        None,
+        level,
+        cd,
+        cn,
+        inner=inner_s,
+        inner_of=inner_of_s,
+        bias=bias,
+    )
+    return families, calibration
 
 
 def calibrate(
@@ -441,41 +641,8 @@ def calibrate(
         inner_for=unc.calibration_draws if double else 0,
         executor=executor,
     )
-    p0 = nominal.parameters()
-    m = nominal.order
-    dt = data.dt
-    p_s0, cd, cn = structures.p_s0, structures.den_scale, structures.num_scale
-    families: dict[str, AffineFamily] = {}
-    calibration: dict[str, Calibration] = {}
-    families["discrete_calibrated"], calibration["discrete_calibrated"] = calibrated_family(
-        draws.parameters,
-        p0,
-        m,
-        "z",
-        dt,
-        unc.coverage_level,
-        inner=draws.inner,
-        inner_of=draws.inner_parameters_of,
-    )
-
-    def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
-        deltas = bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, nominal.num_degree, dt)[1]
-        return p_s0[None, :] + deltas
-
-    inner, inner_of = draws.second_level()
-    inner_s = None if inner is None else [to_s(r) for r in inner]
-    inner_of_s = None if inner_of is None else to_s(inner_of)
-    families["continuous_calibrated"], calibration["continuous_calibrated"] = calibrated_family(
-        to_s(draws.parameters),
-        p_s0,
-        m,
-        "s",
-        None,
-        unc.coverage_level,
-        cd,
-        cn,
-        inner=inner_s,
-        inner_of=inner_of_s,
+    families, calibration = size_calibrated(
+        draws, nominal, structures, unc.coverage_level, unc.bias_rule
     )
     # Modal intervals from the same redraws, at the same level (calibrated_modes).
     modes = calibrated_modes(

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from .calibrated import _axes, _loo_ratios, _quantile_factor, _ratio
+from .calibrated import _loo_ratios, _quantile_factor, double_ratios
 from .continuous import bilinear_deltas
 from .structures import parameter_coordinates
 
@@ -107,59 +107,6 @@ def rank_coverage(n: int, levels: ArrayLike) -> NDArray[np.float64]:
     return j / (n + 1)
 
 
-def double_ratios(
-    inner: Sequence[ArrayLike],
-    inner_of: ArrayLike,
-    p0: ArrayLike,
-    order: int,
-    den_scale: ArrayLike,
-    num_scale: ArrayLike,
-    channels: int = 1,
-) -> NDArray[np.float64]:
-    """The double bootstrap's calibration ratios, whose level quantile is its factor.
-
-    For each redrawn record ``j`` with its own redraws ``inner[j]`` about ``inner_of[j]``:
-    the smallest factor of that record's box (principal axes and RMS of its redraws'
-    deviations, denominator and numerator apart, in scaled coefficients) that holds ``p0``.
-    Records with fewer than two redraws are left out, as in
-    :func:`~intervalsysid.families.calibrated.double_factor`, whose factor is
-    ``level_factors(double_ratios(...), [level])`` (tested).
-
-    Examples
-    --------
-    >>> rng = np.random.default_rng(0)
-    >>> p0 = np.array([0.5, 0.2])
-    >>> centres = p0 + 0.01 * rng.standard_normal((30, 2))
-    >>> inner = [c + 0.01 * rng.standard_normal((20, 2)) for c in centres]
-    >>> r = double_ratios(inner, centres, p0, 1, np.ones(1), np.ones(1))
-    >>> r.shape, bool(np.all(r > 0))
-    ((30,), True)
-    """
-    centres = np.atleast_2d(np.asarray(inner_of, dtype=float))
-    p0 = np.asarray(p0, dtype=float)
-    m = int(order)
-    den_scale = np.asarray(den_scale, dtype=float)
-    num_scale = np.asarray(num_scale, dtype=float)
-    width = (centres.shape[1] - m) // int(channels)
-    blocks = [(slice(0, m), den_scale)] + [
-        (slice(m + e * width, m + (e + 1) * width), num_scale[e * width : (e + 1) * width])
-        for e in range(int(channels))
-    ]
-    ratios = []
-    for rows, c in zip(inner, centres, strict=True):
-        rows = np.atleast_2d(np.asarray(rows, dtype=float))
-        if rows.shape[0] < 2:
-            continue
-        dev = rows - c[None, :]
-        x = p0 - c
-        r = 0.0
-        for blk, scale in blocks:
-            U, rms = _axes(dev[:, blk] / scale)
-            r = max(r, _ratio(x[blk] / scale, U, rms))
-        ratios.append(r)
-    return np.array(ratios, dtype=float)
-
-
 def calibration_ratios(result: QuantifyResult) -> dict[str, NDArray[np.float64]]:
     """A run's calibration ratios, discrete and continuous, by the rule that sized it.
 
@@ -210,6 +157,12 @@ def calibration_ratios(result: QuantifyResult) -> dict[str, NDArray[np.float64]]
     out: dict[str, NDArray[np.float64]] = {}
     for name, (space, centre, cd, cn) in spaces.items():
         how = cal.calibration[name]
+        if how.bias_rule != "rms":
+            # box_ratio scales the box about p0, which is the rms rule's box at every level.
+            raise InputError(
+                f"{name}: the calibration curve follows the rms bias rule, not "
+                f"'{how.bias_rule}' (studies/bias_rules.py sizes every rule at every level)"
+            )
         if how.method == "double bootstrap":
             inner, inner_of = draws.second_level()
             if inner is None or inner_of is None:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from concurrent.futures import Executor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -162,6 +162,9 @@ class BootstrapDraws:
         The first-level parameters those inner redraws were made around (rows).
     okid_solver : str
         How the redraws' OKID solved its least squares (``"gram"``, with the QR as fallback).
+    estimator : str
+        ``"okid-era"`` (each redraw identified afresh) or ``"oe-refit"`` (a nominal model
+        refined by output error: each redraw refit from it, ``refine.OutputErrorRefit``).
     """
 
     parameters: NDArray[np.float64]
@@ -175,6 +178,7 @@ class BootstrapDraws:
     inner: list[NDArray[np.float64]] | None = None
     inner_parameters_of: NDArray[np.float64] | None = None
     okid_solver: str = "qr"
+    estimator: str = "okid-era"
 
     def second_level(
         self,
@@ -222,6 +226,7 @@ class BootstrapDraws:
             "block_length": self.block_length,
             "seed": self.seed,
             "okid_solver": self.okid_solver,
+            "estimator": self.estimator,
             "inner_draws": None
             if self.inner is None
             else {
@@ -249,6 +254,10 @@ class DrawState:
     inner: int
     inner_for: int
     settings: dict[str, Any]
+    # A nominal model refined by output error: its pole coordinates, their kinds and
+    # whether D is estimated; every redraw is then refit from there (refine.OutputErrorRefit).
+    refit: tuple[NDArray[np.float64], tuple[str, ...], bool] | None = None
+    template: NominalModel | None = None
 
 
 DrawResult = tuple[int, NDArray[np.float64] | None, bool, str, Any]
@@ -260,7 +269,36 @@ def _redraw(
     return yhat + surrogate_residual(y_e, rng, st.method, st.block_length)
 
 
-def _identify(st: DrawState, y: NDArray[np.float64]) -> tuple[NominalModel | None, str]:
+_REFITS: dict[bytes, Any] = {}
+"""This process's output-error refits, by their starting poles (a few: the nominal model's
+and the current outer draw's)."""
+
+
+def _refit(st: DrawState, theta: NDArray[np.float64]) -> Any:
+    from .refine import OutputErrorRefit
+
+    key = np.asarray(theta, dtype=float).tobytes()
+    if key not in _REFITS:
+        if len(_REFITS) >= 4:
+            _REFITS.pop(next(iter(_REFITS)))
+        assert st.refit is not None and st.template is not None
+        _, kinds, feedthrough = st.refit
+        _REFITS[key] = OutputErrorRefit(theta, list(kinds), st.u[:, 0], feedthrough, st.template)
+    return _REFITS[key]
+
+
+def _identify(
+    st: DrawState, y: NDArray[np.float64], start: NDArray[np.float64] | None = None
+) -> tuple[NominalModel | None, str]:
+    """A redraw's estimate: OKID/ERA with the nominal model's settings, or, for a refined
+    nominal model, the output-error refit from ``start`` (default: the nominal model's
+    poles), its poles kept in ``refinement["theta"]`` for a second level."""
+    if st.refit is not None:
+        theta0 = st.refit[0] if start is None else start
+        model, theta = _refit(st, theta0).model(y if y.ndim == 1 else y[:, 0])
+        if not np.all(np.isfinite(model.parameters())):
+            return None, "non-finite parameters"
+        return replace(model, refinement={"method": "oe", "theta": theta}), ""
     try:
         # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
         model = identify_nominal(
@@ -297,9 +335,10 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
             return b, None, False, "unstable redraw whose response overflows", None
         e_b = y - yhat_b
         rows = []
+        start = model.refinement.get("theta") if model.refinement else None
         for i in range(st.inner):
             rng = np.random.default_rng([st.seed, b, i])
-            m_i, _ = _identify(st, _redraw(st, yhat_b, e_b, rng))
+            m_i, _ = _identify(st, _redraw(st, yhat_b, e_b, rng), start)
             if m_i is not None:
                 rows.append(m_i.parameters())
         inner = np.array(rows)
@@ -406,6 +445,13 @@ def bootstrap_nominal(
     }
     if not siso:  # the same estimator of B and D as the nominal model
         settings["input_matrices"] = nominal.input_matrices
+    refit = None
+    if nominal.refinement:  # the same estimator: each redraw refit by output error
+        from .refine import modal_coordinates
+
+        theta, kinds = modal_coordinates(nominal.A)
+        feedthrough = nominal.num_degree == nominal.order
+        refit = (theta, tuple(kinds), feedthrough)
     state = DrawState(
         u=data.u,
         dt=data.dt,
@@ -417,6 +463,8 @@ def bootstrap_nominal(
         inner=int(inner),
         inner_for=min(int(inner_for), B) if inner else 0,
         settings=settings,
+        refit=refit,
+        template=nominal if refit is not None else None,
     )
     # Tasks: one per draw with a second level (heavy), the light ones in chunks small
     # enough that the workers finish together (8 per worker; a 2 x 28 draw takes 0.5 s).
@@ -483,4 +531,5 @@ def bootstrap_nominal(
         inner=inner_sets if inner else None,
         inner_parameters_of=np.array(inner_of).reshape(len(inner_of), n_p) if inner else None,
         okid_solver=OKID_SOLVER,
+        estimator="okid-era" if refit is None else "oe-refit",
     )

@@ -71,6 +71,11 @@ class NominalModel:
         The Markov-parameter fit behind the model.
     input_matrices : str
         Where ``B`` and ``D`` came from: ``"era"`` or ``"output-error"``.
+    refinement : dict
+        Empty for the OKID/ERA model; for a model refined by output error
+        (:func:`~intervalsysid.identify.refine.refine_output_error`) ``{"method": "oe",
+        "cost_initial", "cost", "iterations", "converged"}``; ``A, B, C, D`` are then in real
+        modal form.
     """
 
     A: NDArray[np.float64]
@@ -88,6 +93,7 @@ class NominalModel:
     feedthrough: dict[str, Any] = field(default_factory=dict)
     okid: OKIDResult | None = None
     input_matrices: str = "era"
+    refinement: dict[str, Any] = field(default_factory=dict)
 
     @property
     def order(self) -> int:
@@ -182,6 +188,7 @@ def identify_nominal(
     solver: str = "qr",
     input_matrices: str = "auto",
     modes: bool = True,
+    refine: str = "none",
 ) -> NominalModel:
     """Identify the nominal model of ``order`` states by OKID and ERA.
 
@@ -213,6 +220,10 @@ def identify_nominal(
         Compute the modal table (frequency, damping, MSV, EMAC of each mode).  The bootstrap,
         which keeps only each redraw's parameters and stability, passes False: the table
         is then empty, and a fifth of an identification's time is saved.
+    refine : {"none", "oe"}
+        ``"oe"``: refine the OKID/ERA model by minimising its simulated output error
+        (:func:`~intervalsysid.identify.refine.refine_output_error`; one input and one
+        output), recorded in ``refinement``.
 
     Returns
     -------
@@ -232,6 +243,12 @@ def identify_nominal(
     >>> bool(np.allclose(model.den, minimast.actual_system().den, atol=1e-9))
     True
     """
+    if refine not in ("none", "oe"):
+        raise InputError(f"unknown refinement '{refine}': use --refine none or oe")
+    if refine == "oe":
+        from .refine import check_refinable
+
+        check_refinable(data)
     m = _positive_int(order, "order", "--order M")
     if m > MAX_ORDER:
         raise InputError(
@@ -318,7 +335,7 @@ def identify_nominal(
         realized.A, realized.B, realized.C, realized.D, strictly_proper=not estimate_d
     )
     D = realized.D
-    return NominalModel(
+    model = NominalModel(
         A=realized.A,
         B=realized.B,
         C=realized.C,
@@ -340,6 +357,12 @@ def identify_nominal(
         okid=fit,
         input_matrices=how_b,
     )
+    if refine == "oe":
+        from .refine import refine_output_error
+
+        refined = refine_output_error(model, data)
+        model = replace(refined.model, refinement=refined.to_dict())
+    return model
 
 
 def fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:
