@@ -53,7 +53,10 @@ def test_high_orders_noise_free(order):
 def test_order_20_with_noise_runs_end_to_end_and_fits_exactly():
     A, B, C, poles = modal_system(FREQS20, np.linspace(0.005, 0.02, 10), 0.01)
     data = record(A, B, C, noise=0.01)
-    res = quantify(data, IdentifySettings(20, num_degree=19), UncertaintySettings(), analyze=False)
+    # The realisations and their families are the subject here: no calibrated family.
+    res = quantify(
+        data, IdentifySettings(20, num_degree=19), UncertaintySettings(bootstrap=0), analyze=False
+    )
     assert res.nominal.stable
     assert nearest(res.nominal.poles, poles).max() < 1e-2
     assert res.realizations.n_points > 0

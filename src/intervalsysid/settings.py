@@ -277,6 +277,15 @@ class UncertaintySettings:
         default=0.95,
         metadata=_opt("Joint coverage the calibrated family is sized for, in (0, 1).", type=float),
     )
+    bias_rule: str = field(
+        default="rms",
+        metadata=_opt(
+            "How the calibrated box treats the bootstrap's bias estimate: widths from the "
+            "RMS deviation (rms), centre bias-corrected (correct), or widths plus the bias "
+            "(widen); see docs/calibration.md.",
+            choices=("rms", "correct", "widen"),
+        ),
+    )
     calibration: str = field(
         default=DEFAULT_CALIBRATION,
         metadata=_opt(
@@ -290,15 +299,6 @@ class UncertaintySettings:
     calibration_draws: int = field(
         default=40,
         metadata=_opt("Double bootstrap: how many redraws get a second level.", type=int),
-    )
-    bias_rule: str = field(
-        default="rms",
-        metadata=_opt(
-            "How the calibrated box treats the bootstrap's bias estimate: widths from the "
-            "RMS deviation (rms), centre bias-corrected (correct), or widths plus the bias "
-            "(widen); see docs/calibration.md.",
-            choices=("rms", "correct", "widen"),
-        ),
     )
     jobs: int | None = field(
         default=None,

@@ -314,7 +314,8 @@ def check_refinable(data: IOData) -> None:
     Examples
     --------
     >>> from intervalsysid.data import IOData
-    >>> check_refinable(IOData(u=np.zeros((4, 1)), y=np.zeros((4, 1)), dt=1.0))
+    >>> u = np.array([[1.0], [-1.0], [2.0], [0.5]])
+    >>> check_refinable(IOData(u=u, y=2 * u, dt=1.0))
     """
     if data.inputs != 1 or data.outputs != 1:
         raise InputError(
