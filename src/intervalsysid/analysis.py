@@ -9,7 +9,8 @@ estimated spectrum widened by the nonparametric bound (:func:`combined_envelope_
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import contextlib
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -18,6 +19,7 @@ import numpy as np
 
 from .errors import InputError
 from .interval import AffineFamily, FamilyAnalysis, analyze_family
+from .parallel import default_jobs, process_pool, stop_pool
 from .units import frequency_unit
 
 if TYPE_CHECKING:
@@ -28,6 +30,7 @@ if TYPE_CHECKING:
 __all__ = [
     "AnalysisJobs",
     "RunAnalysis",
+    "analyses_on_a_shared_pool",
     "analyze",
     "combined_envelope_check",
     "not_robust_warning",
@@ -211,6 +214,47 @@ class AnalysisJobs:
         if self.executor is not None:
             for job in self.pending.values():
                 job.cancel()
+
+
+@contextlib.contextmanager
+def analyses_on_a_shared_pool(
+    executor: Executor | None,
+    jobs: int | None,
+    analyze: bool,
+    frequency_hz: Any = None,
+    bootstrap: bool = False,
+) -> Iterator[tuple[Executor | None, AnalysisJobs | None]]:
+    """The pool a run's analyses and bootstrap share, and the analyses' :class:`AnalysisJobs`
+    (None when the run does not analyse).
+
+    ``executor`` when given; else a process pool of ``jobs`` workers (default: the cores)
+    when there are several and something to run on it (the analyses, or with ``bootstrap``
+    the redraws too); else None (everything here).  The structure families' analyses are
+    submitted first and the bootstrap shares the pool, so both cores stay busy to the end.
+    An interrupt or a failure drops the analyses not yet started and stops a pool of its
+    own at once, without waiting for its workers.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> with analyses_on_a_shared_pool(None, 1, True, [0.5]) as (pool, jobs):
+    ...     jobs.submit("standin", minimast_standin())
+    ...     analyses, skipped = jobs.results()
+    >>> pool is None, sorted(analyses)
+    (True, ['standin'])
+    """
+    n_jobs = max(1, int(jobs) if jobs else default_jobs())
+    own = executor is None and n_jobs > 1 and (analyze or bootstrap)
+    with process_pool(n_jobs) if own else contextlib.nullcontext(executor) as pool:
+        analyses = AnalysisJobs(pool, frequency_hz) if analyze else None
+        try:
+            yield pool, analyses
+        except BaseException:
+            if analyses is not None:
+                analyses.cancel()
+            if own and pool is not None:
+                stop_pool(pool)  # an interrupt or a failure: do not wait for the workers
+            raise
 
 
 def analyze(

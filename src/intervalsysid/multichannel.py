@@ -14,7 +14,6 @@ is and is not done).
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
@@ -23,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .analysis import AnalysisJobs
+from .analysis import analyses_on_a_shared_pool
 from .data import IOData
 from .errors import InputError
 from .families.bound import constant_bound
@@ -37,7 +36,6 @@ from .families.matrix import (
 )
 from .identify.bootstrap import bootstrap_nominal
 from .interval.mimo import MIMOFamily
-from .parallel import default_jobs, process_pool, stop_pool
 from .realize.matrix import matrix_realization_problem, realize_matrix_points
 from .selection import Selection, choose_frequencies, default_level
 from .settings import IdentifySettings, UncertaintySettings
@@ -424,38 +422,29 @@ def quantify_multichannel(
     draws = None
     notes: list[str] = []
     fams = {k: replace(f, bound=bound.copy()) for k, f in fams.items()}
-    n_jobs = max(1, int(unc.jobs) if unc.jobs else default_jobs())
-    own_pool = executor is None and n_jobs > 1 and (analyze or bool(unc.bootstrap))
-    with process_pool(n_jobs) if own_pool else contextlib.nullcontext(executor) as pool:
-        # The structure families' analyses go first into the pool that the bootstrap then
-        # shares, so that both cores stay busy to the end (at 28 x 2 the six analyses take
-        # half as long as the bootstrap).
-        analyses = AnalysisJobs(pool) if analyze else None
-        try:
-            for name, fam in fams.items() if analyses is not None else ():
-                analyses.submit(name, fam)
-            if unc.bootstrap:
-                with timer.stage(bootstrap_stage(unc)):
-                    draws, calibrated, calibration = _calibrated_families(
-                        identified, unc, p0, ps0, num_s0.shape, cd, cn, names, progress, pool
-                    )
-                fams.update(calibrated)
-                for name in ("discrete_calibrated", "continuous_calibrated"):
-                    fams[name] = replace(fams[name], bound=bound.copy())
-                    if analyses is not None:
-                        analyses.submit(name, fams[name])
-            analysis = None
-            if analyses is not None:
-                with timer.stage("analysis (per-channel envelopes, singular values, clusters)"):
-                    analysis, skipped = analyses.results(progress)
-                if skipped:  # several channels: a family beyond double precision stops the run
-                    raise InputError(next(iter(skipped.values())))
-        except BaseException:
-            if analyses is not None:
-                analyses.cancel()
-            if own_pool and pool is not None:
-                stop_pool(pool)  # an interrupt or a failure: do not wait for the workers
-            raise
+    # The structure families' analyses go first into the pool that the bootstrap then
+    # shares, so that both cores stay busy to the end (at 28 x 2 the six analyses take half
+    # as long as the bootstrap).
+    shared = analyses_on_a_shared_pool(executor, unc.jobs, analyze, bootstrap=bool(unc.bootstrap))
+    with shared as (pool, analyses):
+        for name, fam in fams.items() if analyses is not None else ():
+            analyses.submit(name, fam)
+        if unc.bootstrap:
+            with timer.stage(bootstrap_stage(unc)):
+                draws, calibrated, calibration = _calibrated_families(
+                    identified, unc, p0, ps0, num_s0.shape, cd, cn, names, progress, pool
+                )
+            fams.update(calibrated)
+            for name in ("discrete_calibrated", "continuous_calibrated"):
+                fams[name] = replace(fams[name], bound=bound.copy())
+                if analyses is not None:
+                    analyses.submit(name, fams[name])
+        analysis = None
+        if analyses is not None:
+            with timer.stage("analysis (per-channel envelopes, singular values, clusters)"):
+                analysis, skipped = analyses.results(progress)
+            if skipped:  # several channels: a family beyond double precision stops the run
+                raise InputError(next(iter(skipped.values())))
     if analysis is not None:
         from .analysis import not_robust_warning
 

@@ -10,7 +10,6 @@ writes a run folder, and the command line is a thin layer over these.
 
 from __future__ import annotations
 
-import contextlib
 import warnings
 from concurrent.futures import Executor
 
@@ -23,7 +22,6 @@ from .families.bound import design_bound
 from .families.build import build_families
 from .families.calibrated import calibrate
 from .family_io import MAX_FAMILIES, MAX_GRID_POINTS, load_families, parse_frequency_grid
-from .parallel import default_jobs, process_pool, stop_pool
 from .realize.points import REALIZATION_CONDITION_LIMIT, realize_points
 from .resources import (
     ANALYSIS_BYTES_PER_FREQUENCY,
@@ -173,41 +171,32 @@ def quantify(
         realizations = realize_points(spectrum, selection, nominal, unc.weighting)
     with stage("families", "families (structures 1-3, continuous)"):
         structures = build_families(realizations, nominal)
-    n_jobs = max(1, int(unc.jobs) if unc.jobs else default_jobs())
-    own_pool = executor is None and n_jobs > 1 and analyze
-    with process_pool(n_jobs) if own_pool else contextlib.nullcontext(executor) as pool:
-        # The structure families' analyses go first into the pool that the bootstrap then
-        # shares (as for several channels), so that both cores stay busy to the end.
-        jobs = _analysis.AnalysisJobs(pool, spectrum.frequency_hz) if analyze else None
-        try:
-            for name, fam in structures.families.items() if jobs is not None else ():
+    # The structure families' analyses go first into the pool that the bootstrap then
+    # shares (as for several channels).
+    shared = _analysis.analyses_on_a_shared_pool(executor, unc.jobs, analyze, spectrum.frequency_hz)
+    with shared as (pool, jobs):
+        for name, fam in structures.families.items() if jobs is not None else ():
+            jobs.submit(name, fam)
+        calibrated = None
+        if unc.bootstrap:
+            with timer.stage(bootstrap_stage(unc)):
+                calibrated = calibrate(data, nominal, structures, unc, pool, progress)
+            for name, fam in calibrated.families.items() if jobs is not None else ():
                 jobs.submit(name, fam)
-            calibrated = None
-            if unc.bootstrap:
-                with timer.stage(bootstrap_stage(unc)):
-                    calibrated = calibrate(data, nominal, structures, unc, pool, progress)
-                for name, fam in calibrated.families.items() if jobs is not None else ():
-                    jobs.submit(name, fam)
-            with stage("bound", "nonparametric bound"):
-                bound = design_bound(
-                    spectrum,
-                    selection,
-                    kind=unc.bound_kind,
-                    value=unc.bound,
-                    coverage=unc.bound_coverage,
-                    order=unc.weight_order,
-                )
-            run_analysis = None
-            if jobs is not None:
-                families = {**structures.families, **(calibrated.families if calibrated else {})}
-                with timer.stage("analysis (envelopes, root clusters, stability)"):
-                    run_analysis = _analysis.analyze(families, spectrum, bound, progress, jobs)
-        except BaseException:
-            if jobs is not None:
-                jobs.cancel()
-            if own_pool and pool is not None:
-                stop_pool(pool)  # an interrupt or a failure: do not wait for the workers
-            raise
+        with stage("bound", "nonparametric bound"):
+            bound = design_bound(
+                spectrum,
+                selection,
+                kind=unc.bound_kind,
+                value=unc.bound,
+                coverage=unc.bound_coverage,
+                order=unc.weight_order,
+            )
+        run_analysis = None
+        if jobs is not None:
+            families = {**structures.families, **(calibrated.families if calibrated else {})}
+            with timer.stage("analysis (envelopes, root clusters, stability)"):
+                run_analysis = _analysis.analyze(families, spectrum, bound, progress, jobs)
     return QuantifyResult(
         identified,
         unc,

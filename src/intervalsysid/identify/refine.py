@@ -196,15 +196,31 @@ def modal_basis(
     return ModalBasis(np.column_stack(cols), dphi)
 
 
-def _solve(phi: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[Any, Any, Any]:
-    """``c`` of the least squares ``Phi c = y``, the residual, and the orthonormal basis
-    ``Q`` of ``Phi``'s range (columns scaled to unit norm first: ``B`` columns of a
-    structure are of the size of its response, the initial-state ones of order one)."""
-    norms = np.linalg.norm(phi, axis=0)
-    norms[norms == 0] = 1.0
-    q, r = np.linalg.qr(phi / norms)
-    c = np.linalg.lstsq(r, q.T @ y, rcond=None)[0] / norms
-    return c, y - phi @ c, q
+class _Projection:
+    """The least squares ``Phi c = y`` of one basis, for any ``y``: a QR factorisation of
+    ``Phi`` with its columns scaled to unit norm first (``B`` columns of a structure are of
+    the size of its response, the initial-state ones of order one)."""
+
+    def __init__(self, basis: ModalBasis) -> None:
+        self.basis = basis
+        norms = np.linalg.norm(basis.phi, axis=0)
+        norms[norms == 0] = 1.0
+        self.norms = norms
+        self.q, self.r = np.linalg.qr(basis.phi / norms)
+
+    def solve(self, y: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``c`` and the residual ``y - Phi c``."""
+        c = np.linalg.lstsq(self.r, self.q.T @ y, rcond=None)[0] / self.norms
+        return c, y - self.basis.phi @ c
+
+    def jacobian(self, c: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Kaufman's Jacobian of the projected residual: ``-P_perp (dPhi/dtheta_i) c``."""
+        q = self.q
+        J = np.empty((self.basis.phi.shape[0], len(self.basis.dphi)))
+        for i, (idx, d) in enumerate(self.basis.dphi):
+            v = d @ c[idx]
+            J[:, i] = -(v - q @ (q.T @ v))
+        return J
 
 
 @dataclass(frozen=True)
@@ -379,22 +395,16 @@ def refine_output_error(
         key = theta.tobytes()
         if key not in cache:
             cache.clear()  # the optimiser asks for the residual, then the Jacobian, at a point
-            basis = modal_basis(theta, kinds, u, feedthrough)
-            c, res, q = _solve(basis.phi, y)
-            cache[key] = (basis, c, res, q)
+            proj = _Projection(modal_basis(theta, kinds, u, feedthrough))
+            cache[key] = (proj, *proj.solve(y))
         return cache[key]
 
     def residual(theta: NDArray[np.float64]) -> NDArray[np.float64]:
         return solved(theta)[2]
 
     def jacobian(theta: NDArray[np.float64]) -> NDArray[np.float64]:
-        # Kaufman's Jacobian of the projected residual: -P_perp (dPhi/dtheta_i) c.
-        basis, c, _, q = solved(theta)
-        J = np.empty((y.size, theta.size))
-        for i, (idx, d) in enumerate(basis.dphi):
-            v = d @ c[idx]
-            J[:, i] = -(v - q @ (q.T @ v))
-        return J
+        proj, c, _ = solved(theta)
+        return proj.jacobian(c)
 
     cost0 = float(residual(theta0) @ residual(theta0))
     fit = least_squares(
@@ -414,7 +424,7 @@ def refine_output_error(
         theta, cost = theta0, cost0
     else:
         theta = fit.x
-    _, c, _, _ = solved(theta)
+    c = solved(theta)[1]
     model = _model_from(nominal, theta, kinds, c, feedthrough)
     return RefineResult(
         model=model,
@@ -476,12 +486,7 @@ class OutputErrorRefit:
         self.u = np.asarray(u, dtype=float)
         self.feedthrough = bool(feedthrough)
         self.template = replace(template, modes=[], refinement={})
-        self.basis = modal_basis(self.theta, self.kinds, self.u, self.feedthrough)
-        phi = self.basis.phi
-        norms = np.linalg.norm(phi, axis=0)
-        norms[norms == 0] = 1.0
-        self._norms = norms
-        self._q, self._r = np.linalg.qr(phi / norms)
+        self._start = _Projection(modal_basis(self.theta, self.kinds, self.u, self.feedthrough))
 
     def model(
         self, y: NDArray[np.float64], steps: int = REFIT_STEPS
@@ -492,21 +497,13 @@ class OutputErrorRefit:
         basis at the new poles (the cost of one residual and Jacobian evaluation).
         """
         y = np.asarray(y, dtype=float)
-        basis, q, r, norms = self.basis, self._q, self._r, self._norms
         theta = self.theta
         for step in range(steps):
-            if step:
-                basis = modal_basis(theta, self.kinds, self.u, self.feedthrough)
-                norms = np.linalg.norm(basis.phi, axis=0)
-                norms[norms == 0] = 1.0
-                q, r = np.linalg.qr(basis.phi / norms)
-            c = np.linalg.lstsq(r, q.T @ y, rcond=None)[0] / norms
-            res = y - basis.phi @ c
-            J = np.empty((y.size, theta.size))
-            for i, (idx, d) in enumerate(basis.dphi):
-                v = d @ c[idx]
-                J[:, i] = -(v - q @ (q.T @ v))
-            theta = theta - np.linalg.lstsq(J, res, rcond=None)[0]
-        phi = modal_basis(theta, self.kinds, self.u, self.feedthrough, derivatives=False).phi
-        c_new, _, _ = _solve(phi, y)
+            proj = self._start if step == 0 else _Projection(self._basis(theta))
+            c, res = proj.solve(y)
+            theta = theta - np.linalg.lstsq(proj.jacobian(c), res, rcond=None)[0]
+        c_new, _ = _Projection(self._basis(theta, derivatives=False)).solve(y)
         return _model_from(self.template, theta, self.kinds, c_new, self.feedthrough), theta
+
+    def _basis(self, theta: NDArray[np.float64], derivatives: bool = True) -> ModalBasis:
+        return modal_basis(theta, self.kinds, self.u, self.feedthrough, derivatives)
