@@ -71,6 +71,34 @@ def test_log_axes_are_labelled_in_plain_text_superscripts(tmp_path):
     assert "10⁻⁴" in svg  # the SVG carries the label as text (svg.fonttype none)
 
 
+def test_the_minor_log_grid_is_drawn_as_lines_where_the_ticks_were(tmp_path):
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+
+    from intervalsysid.report.figures import save_figure
+
+    fig = Figure()
+    top, bottom = fig.subplots(2, 1, sharex=True)  # shared axes share their locators
+    top.loglog([1e-3, 10.0], [1e-6, 1e2])
+    bottom.semilogx([1e-3, 10.0], [0.0, 1.0])
+    for ax in (top, bottom):
+        ax.grid(True, which="both", alpha=0.3)
+    views = [(ax.get_xlim(), ax.get_ylim()) for ax in (top, bottom)]
+    lo, hi = views[0][0]
+    expected_x = [v for v in top.xaxis.get_minor_locator()() if lo <= v <= hi]
+    save_figure(fig, tmp_path / "grid")
+    assert [(ax.get_xlim(), ax.get_ylim()) for ax in (top, bottom)] == views
+    for ax, axes_with_grid in ((top, 2), (bottom, 1)):
+        grids = [c for c in ax.collections if isinstance(c, LineCollection)]
+        assert len(grids) == axes_with_grid  # x (and y on the log-log panel)
+        xs = sorted(seg[0, 0] for seg in grids[0].get_segments())
+        assert np.allclose(xs, expected_x) and len(xs) >= 20
+        assert grids[0].get_alpha() == 0.3
+        assert len(ax.xaxis.get_minorticklocs()) == 0  # no minor tick objects left to draw
+    # The linear y axis keeps matplotlib's own (major) grid.
+    assert bottom.yaxis.get_gridlines()[0].get_visible()
+
+
 def test_report_is_self_contained(demo_dir):
     text = (demo_dir / "report.html").read_text()
     assert text.startswith("<!DOCTYPE html>")

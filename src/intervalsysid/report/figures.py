@@ -58,6 +58,7 @@ def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = FORMATS) 
     import matplotlib
 
     _plain_log_labels(fig)
+    _minor_log_grid_as_lines(fig)
     stem = Path(stem)
     out = []
     with matplotlib.rc_context({"svg.hashsalt": "intervalsysid", "svg.fonttype": "none"}):
@@ -152,6 +153,48 @@ def _plain_log_labels(fig: Any) -> None:
                     linthresh=old._linthresh,
                 )
                 (axis.set_minor_formatter if minor else axis.set_major_formatter)(new)
+
+
+def _minor_log_grid_as_lines(fig: Any) -> None:
+    """Draw the minor grid of each log axis as one line collection instead of ticks.
+
+    A log axis over several decades has eight minor ticks per decade, and each is a tick
+    object (two marks, a gridline, two labels) measured by the layout and drawn per format:
+    they were half of an envelope figure's time.  The gridlines are drawn where the ticks'
+    were, with the ticks' own style, at the final view limits, so the figure looks the same
+    save for the short minor marks on the spines.  Axes without a minor grid keep their
+    ticks.
+    """
+    from matplotlib.collections import LineCollection
+    from matplotlib.ticker import NullLocator
+
+    grids = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() != "log" or not axis._minor_tick_kw.get("gridOn", False):
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            locs = [v for v in axis.get_minor_locator()() if lo <= v <= hi]
+            grids.append((ax, axis, locs, axis.get_minor_ticks(1)[0].gridline))
+    # Shared axes share their locators: every location is read before any is replaced.
+    for ax, axis, locs, style in grids:
+        if axis is ax.xaxis:
+            segments = [[(v, 0.0), (v, 1.0)] for v in locs]
+            transform = ax.get_xaxis_transform()
+        else:
+            segments = [[(0.0, v), (1.0, v)] for v in locs]
+            transform = ax.get_yaxis_transform()
+        lines = LineCollection(
+            segments,
+            transform=transform,
+            colors=style.get_color(),
+            alpha=style.get_alpha(),
+            linewidths=style.get_linewidth(),
+            linestyles=style.get_linestyle(),
+            zorder=style.get_zorder(),
+        )
+        ax.add_collection(lines, autolim=False)  # the view stays where the data put it
+        axis.set_minor_locator(NullLocator())
 
 
 _PLOT_POINTS = 4000
