@@ -55,13 +55,18 @@ def main() -> None:
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - t0
-        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1e3
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        peak_mb = usage.ru_maxrss / 1e3
+        cpu = usage.ru_utime + usage.ru_stime  # the machine may be shared: CPU seconds too
         if proc.returncode != 0:
             print(proc.stderr)
             raise SystemExit(proc.returncode)
         print(proc.stdout.rstrip())
         sizes = {p.name: p.stat().st_size for p in out.iterdir()}
-        print(f"wall time {wall:.1f} s, peak resident memory {peak_mb:.0f} MB (budget 1000 MB)")
+        print(
+            f"wall time {wall:.1f} s, CPU {cpu:.1f} s (all processes), peak resident memory "
+            f"{peak_mb:.0f} MB (budget 1000 MB)"
+        )
         print(
             f"result.json {sizes['result.json'] / 1e6:.2f} MB, spectra.npz "
             f"{sizes.get('spectra.npz', 0) / 1e6:.1f} MB, {len(sizes)} files"

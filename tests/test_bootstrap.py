@@ -152,3 +152,39 @@ def test_surrogate_of_channels_keeps_cross_spectra():
     E, S = np.fft.rfft(e, axis=0), np.fft.rfft(s, axis=0)
     assert np.allclose(np.abs(S), np.abs(E))
     assert np.allclose(S[:, 0] * np.conj(S[:, 1]), E[:, 0] * np.conj(E[:, 1]))
+
+
+@pytest.mark.parametrize("method", ["phase", "gaussian"])
+@pytest.mark.parametrize("channels", [1, 3])
+def test_a_shared_transform_gives_the_same_surrogates(method, channels):
+    rng = np.random.default_rng(4)
+    e = rng.standard_normal((400, channels)) if channels > 1 else rng.standard_normal(400)
+    spectrum = np.fft.rfft(e, axis=0)
+    a = surrogate_residual(e, np.random.default_rng(9), method)
+    b = surrogate_residual(e, np.random.default_rng(9), method, spectrum=spectrum)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_redraw_is_the_record_with_its_output_and_an_overflow_fails_it(setting):
+    data, _ = setting
+    st = bs.DrawState(
+        u=data.u,
+        dt=data.dt,
+        yhat=data.y[:, 0],
+        y_e=data.y[:, 0],
+        seed=0,
+        method="phase",
+        block_length=None,
+        inner=0,
+        inner_for=0,
+        settings={},
+        base=data,
+    )
+    y = data.y[:, 0] * 2.0
+    redraw = bs._redraw_data(st, y)
+    assert redraw.u is data.u and redraw.dt == data.dt
+    np.testing.assert_array_equal(redraw.y[:, 0], y)
+    np.testing.assert_array_equal(data.y[:, 0] * 2.0, y)  # the record itself is untouched
+    y[5] = np.inf
+    with pytest.raises(InputError, match="non-finite value .* sample 6"):
+        bs._redraw_data(st, y)

@@ -84,3 +84,28 @@ def test_same_seed_same_bytes(run_cli, tmp_path):
         "clusters_discrete_structure2.svg",
     ):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_a_long_record_keeps_its_per_point_arrays_beside_the_record(monkeypatch):
+    # A record above 40000 samples: spectra, envelopes and the realisations go to the
+    # arrays file; the record names them (a million-sample record: 16 MB of JSON -> 2 MB).
+    import intervalsysid.record as record
+    from intervalsysid.examples.demo import example_run
+
+    res = example_run()
+    inline = record.quantify_record(res, "run")
+    monkeypatch.setattr(record, "ARRAY_LIMIT", 10)
+    arrays: dict = {}
+    rec = record.quantify_record(res, "run", arrays=arrays)
+    real = rec["realizations"]
+    assert real["stored_in"] == record.ARRAYS_FILE and "delta_p" not in real
+    assert real["n_points"] == inline["realizations"]["n_points"]
+    for name in real["arrays"]:
+        key = name.removeprefix("realizations.")
+        np.testing.assert_array_equal(
+            arrays[name], np.asarray(getattr(res.realizations, {"index": "indices"}.get(key, key)))
+        )
+    np.testing.assert_allclose(arrays["realizations.delta_p"], inline["realizations"]["delta_p"])
+    assert real["skipped"] == inline["realizations"]["skipped"]
+    assert rec["error_spectrum"]["stored_in"] == record.ARRAYS_FILE
+    json.dumps(rec, allow_nan=False)

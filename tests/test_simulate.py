@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from intervalsysid.simulate import free_response, markov_parameters, simulate
+from intervalsysid.simulate import decay_samples, free_response, markov_parameters, simulate
 
 
 def _random_system(rng, n, r, q, radius=0.95):
@@ -81,3 +81,16 @@ def test_free_response_flushes_decayed_values_to_zero_not_subnormals():
     assert tiny.size == 0
     assert F[0] == 1.0 and F[-1] == 0.0
     np.testing.assert_allclose(F[:30], 0.5 ** np.arange(30), rtol=1e-13)
+
+
+@pytest.mark.parametrize("radius", [0.5, 0.9, 0.999])
+def test_decay_samples_bounds_the_rows_where_a_free_response_is_not_zero(radius):
+    rng = np.random.default_rng(5)
+    A, _, C, _ = _random_system(rng, 6, 1, 2, radius=radius)
+    N = 700_000 if radius > 0.99 else 20_000
+    K = decay_samples(A, N)
+    F = free_response(A, C, N)
+    assert 0 < K < N
+    assert np.all(F[K:] == 0.0)  # exact zeros: a least squares over them may stop at K
+    assert np.any(F[K - 3 :] != 0.0)  # and the bound is tight, to its spare rows
+    assert decay_samples(A / radius * 1.001, N) == N  # a growing mode never decays

@@ -408,19 +408,34 @@ def quantify_record(
         "condition": pts.condition,
         "nominal_refit_error": pts.nominal_refit_error,
         "n_points": pts.n_points,
-        "index": jsonable(pts.indices),
-        "frequency_hz": jsonable(pts.frequency_hz),
-        "delta_p": jsonable(pts.delta_p),
-        "delta_p1": jsonable(pts.delta_p1),
-        "delta_p2": jsonable(pts.delta_p2),
-        "delta_g": jsonable(pts.delta_g),
-        "delta_g_perp": jsonable(pts.delta_g_perp),
-        "mu": jsonable(pts.mu),
-        "nu": jsonable(pts.nu),
-        "perp_ratio": jsonable(pts.perp_ratio),
-        "fit_error": jsonable(pts.fit_error),
-        "skipped": jsonable(pts.skipped),
+        # What the report quotes, kept when the per-point arrays go beside the record.
+        "median_perp_ratio": float(np.median(pts.perp_ratio)) if pts.n_points else None,
+        "max_fit_error": float(np.max(pts.fit_error)) if pts.n_points else None,
     }
+    per_point = {
+        "index": pts.indices,
+        "frequency_hz": pts.frequency_hz,
+        "delta_p": pts.delta_p,
+        "delta_p1": pts.delta_p1,
+        "delta_p2": pts.delta_p2,
+        "delta_g": pts.delta_g,
+        "delta_g_perp": pts.delta_g_perp,
+        "mu": pts.mu,
+        "nu": pts.nu,
+        "perp_ratio": pts.perp_ratio,
+        "fit_error": pts.fit_error,
+    }
+    if sidecar:
+        # A long record realises thousands of points: as JSON they were 14 of its 16 MB
+        # (a million samples) and most of the time to write it.
+        assert arrays is not None
+        for key, values in per_point.items():
+            arrays[f"realizations.{key}"] = np.asarray(values)
+        out["realizations"]["stored_in"] = ARRAYS_FILE
+        out["realizations"]["arrays"] = [f"realizations.{key}" for key in per_point]
+    else:
+        out["realizations"].update({key: jsonable(v) for key, v in per_point.items()})
+    out["realizations"]["skipped"] = jsonable(pts.skipped)
     out["families"] = {name: fam.to_dict() for name, fam in result.families.items()}
     d2n, d2d = result.structures.singular_values["discrete_structure2"]
     c2n, c2d = result.structures.singular_values["continuous_structure2"]

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
-__all__ = ["free_response", "input_regressors", "markov_parameters", "simulate"]
+__all__ = ["decay_samples", "free_response", "input_regressors", "markov_parameters", "simulate"]
 
 # Above this eigenvector condition number the modal split loses more digits than the
 # state recursion does, so the plain loop is used instead.
@@ -81,16 +81,17 @@ def simulate(
     lam, V = np.linalg.eig(A)
     if np.linalg.cond(V) < _MODAL_CONDITION_LIMIT:
         Vinv = np.linalg.inv(V)
-        modal_drive = drive @ Vinv.T  # (N, n) complex
-        xi0 = Vinv @ x0v
+        keep, weight = _one_of_each_pair(lam)
+        modal_drive = drive @ Vinv[keep].T  # (N, modes kept) complex
+        xi0 = Vinv[keep] @ x0v
         xi = np.empty_like(modal_drive)
-        for i in range(n):
+        for col, i in enumerate(keep):
             # xi(k+1) = lam xi(k) + e(k) is the filter z^-1 / (1 - lam z^-1); its state
             # in transposed direct form is xi(0).
-            xi[:, i], _ = signal.lfilter(
-                [0.0, 1.0], [1.0, -lam[i]], modal_drive[:, i], zi=np.array([xi0[i]])
+            xi[:, col], _ = signal.lfilter(
+                [0.0, 1.0], [1.0, -lam[i]], modal_drive[:, col], zi=np.array([xi0[col]])
             )
-        return y + np.real(xi @ (C @ V).T)
+        return y + np.real(xi @ ((C @ V[:, keep]) * weight).T)
 
     # Defective or nearly defective A: the state recursion, in Python but exact.
     x = x0v.copy()
@@ -99,6 +100,74 @@ def simulate(
         out[k] = C @ x
         x = A @ x + drive[k]
     return y + out
+
+
+def _one_of_each_pair(lam: NDArray[np.complex128]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """The modes to simulate and their weights: one of each complex-conjugate pair, twice.
+
+    A real system's modal states come in conjugate pairs, whose sum is twice the real part
+    of one of them: half the filters and half the complex products (a million-sample
+    response of six modes in half the time).  A mode whose conjugate is not among the
+    eigenvalues (a real one, or an unpaired one from rounding) is kept with weight one.
+
+    Examples
+    --------
+    >>> keep, w = _one_of_each_pair(np.array([0.5 + 0.5j, 0.5 - 0.5j, 0.9 + 0j]))
+    >>> keep.tolist(), w.tolist()
+    ([0, 2], [2.0, 1.0])
+    """
+    keep: list[int] = []
+    weight: list[float] = []
+    used = np.zeros(lam.size, dtype=bool)
+    for i in range(lam.size):
+        if used[i]:
+            continue
+        used[i] = True
+        if lam[i].imag != 0.0:
+            partner = [
+                j for j in range(i + 1, lam.size) if not used[j] and lam[j] == np.conj(lam[i])
+            ]
+            if partner:
+                used[partner[0]] = True
+                keep.append(i)
+                weight.append(2.0)
+                continue
+        keep.append(i)
+        weight.append(1.0)
+    return np.array(keep, dtype=np.intp), np.array(weight)
+
+
+def decay_samples(A: ArrayLike, samples: int) -> int:
+    """How many leading samples of :func:`free_response` can be non-zero (at most ``samples``).
+
+    The free response's powers ``lam^k`` are flushed to zero below ``1e-250``: a stable
+    mode of radius ``|lam|`` is zero from ``k = log(1e-250) / log|lam|`` on (575 000 samples
+    at ``|lam| = 0.999``), so a least squares over the free responses of a long record needs
+    only the rows before that.
+
+    Examples
+    --------
+    >>> decay_samples([[0.5]], 10_000)
+    832
+    >>> decay_samples([[1.0]], 10_000)
+    10000
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    N = int(samples)
+    if A.shape[0] == 0:
+        return N  # no state: nothing decays, and the (empty) regressors keep their rows
+    lam, V = np.linalg.eig(A)
+    if not np.linalg.cond(V) < _MODAL_CONDITION_LIMIT:
+        return N
+    mag = np.abs(lam)
+    if np.any(mag >= 1.0):
+        return N
+    with np.errstate(divide="ignore"):
+        log_mag = np.log(mag)
+    # The same test as free_response's (k log|lam| < log(1e-250) is flushed), with a row
+    # to spare for the rounding of the product there: a zero row changes no least squares.
+    last = np.where(np.isfinite(log_mag), np.floor(np.log(_NEGLIGIBLE) / log_mag), 0.0)
+    return int(min(N, np.max(last) + 2))
 
 
 def free_response(A: ArrayLike, C: ArrayLike, samples: int) -> NDArray[np.float64]:

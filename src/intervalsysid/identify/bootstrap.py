@@ -19,6 +19,7 @@ its reason, an unstable one is kept and counted; neither is dropped silently.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field, replace
@@ -65,8 +66,13 @@ def surrogate_residual(
     rng: np.random.Generator,
     method: str = "phase",
     block_length: int | None = None,
+    spectrum: NDArray[np.complex128] | None = None,
 ) -> NDArray[np.float64]:
     """One surrogate of the output error (see the module docstring).
+
+    ``spectrum``, when given, is ``numpy.fft.rfft(y_e, axis=0)``: the redraws around one
+    output error share it (one transform instead of one per redraw: a fifth of a redraw's
+    time on a million samples), and the surrogate is the same as without it.
 
     Examples
     --------
@@ -78,10 +84,10 @@ def surrogate_residual(
     """
     e = np.asarray(y_e, dtype=float)
     if e.ndim == 2:
-        return _surrogate_channels(e, rng, method, block_length)
+        return _surrogate_channels(e, rng, method, block_length, spectrum)
     n = e.size
     if method == "phase":
-        E = np.fft.rfft(e)
+        E = np.fft.rfft(e) if spectrum is None else spectrum
         phases = rng.uniform(0.0, 2.0 * np.pi, E.size)
         phases[0] = 0.0 if E[0].real >= 0 else np.pi  # DC stays real
         if n % 2 == 0:
@@ -90,7 +96,7 @@ def surrogate_residual(
     if method == "gaussian":
         # Complex Gaussian DFT with the observed power as its variance: the power of each
         # bin varies from redraw to redraw, as it does between records.
-        E = np.fft.rfft(e)
+        E = np.fft.rfft(e) if spectrum is None else spectrum
         xi = (rng.standard_normal(E.size) + 1j * rng.standard_normal(E.size)) / np.sqrt(2)
         xi[0] = xi[0].real * np.sqrt(2)
         if n % 2 == 0:
@@ -105,7 +111,11 @@ def surrogate_residual(
 
 
 def _surrogate_channels(
-    e: NDArray[np.float64], rng: np.random.Generator, method: str, block_length: int | None
+    e: NDArray[np.float64],
+    rng: np.random.Generator,
+    method: str,
+    block_length: int | None,
+    spectrum: NDArray[np.complex128] | None = None,
 ) -> NDArray[np.float64]:
     """A surrogate of several output channels at once, shape ``(N, q)``.
 
@@ -116,7 +126,7 @@ def _surrogate_channels(
     """
     n = e.shape[0]
     if method in ("phase", "gaussian"):
-        E = np.fft.rfft(e, axis=0)
+        E = np.fft.rfft(e, axis=0) if spectrum is None else spectrum
         if method == "phase":
             factor = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, E.shape[0]))
             factor[0] = 1.0  # DC and Nyquist stay real
@@ -258,15 +268,28 @@ class DrawState:
     # whether D is estimated; every redraw is then refit from there (refine.OutputErrorRefit).
     refit: tuple[NDArray[np.float64], tuple[str, ...], bool] | None = None
     template: NominalModel | None = None
+    # rfft of y_e, shared by the first-level surrogates (None: computed per redraw).
+    y_e_spectrum: NDArray[np.complex128] | None = None
+    # The checked record (its u and dt are the redraws'): each redraw swaps in its output.
+    base: IOData | None = None
 
 
 DrawResult = tuple[int, NDArray[np.float64] | None, bool, str, Any]
 
 
+def _residual_spectrum(st: DrawState, y_e: NDArray[np.float64]) -> NDArray[np.complex128] | None:
+    """What every surrogate of ``y_e`` shares: its transform (None for block resampling)."""
+    return None if st.method == "block" else np.fft.rfft(y_e, axis=0)
+
+
 def _redraw(
-    st: DrawState, yhat: NDArray[np.float64], y_e: NDArray[np.float64], rng: np.random.Generator
+    st: DrawState,
+    yhat: NDArray[np.float64],
+    y_e: NDArray[np.float64],
+    rng: np.random.Generator,
+    spectrum: NDArray[np.complex128] | None = None,
 ) -> NDArray[np.float64]:
-    return yhat + surrogate_residual(y_e, rng, st.method, st.block_length)
+    return yhat + surrogate_residual(y_e, rng, st.method, st.block_length, spectrum)
 
 
 _REFITS: dict[bytes, Any] = {}
@@ -302,7 +325,7 @@ def _identify(
     try:
         # The Gram-matrix OKID: 20 times faster than the QR on a million samples.
         model = identify_nominal(
-            IOData(u=st.u, y=_columns(y), dt=st.dt),
+            _redraw_data(st, y),
             **st.settings,
             solver=OKID_SOLVER,
             modes=False,  # only the parameters and the stability of a redraw are kept
@@ -321,28 +344,50 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
     Every draw has a generator of its own, seeded by ``(seed, b)``: the draws do not depend
     on how they are spread over workers.
     """
-    y = _redraw(st, st.yhat, st.y_e, np.random.default_rng([st.seed, b]))
+    y = _redraw(st, st.yhat, st.y_e, np.random.default_rng([st.seed, b]), st.y_e_spectrum)
     model, reason = _identify(st, y)
     if model is None:
         return b, None, False, reason, None
     inner = None
     if b < st.inner_for:
-        data_b = IOData(u=st.u, y=_columns(y), dt=st.dt)
+        data_b = _redraw_data(st, y)
         try:
             yhat_b = _response_with_initial_state(model, data_b)
         except InputError:
             # No second level around an overflowing redraw: it counts as failed.
             return b, None, False, "unstable redraw whose response overflows", None
         e_b = y - yhat_b
+        spectrum_b = _residual_spectrum(st, e_b)
         rows = []
         start = model.refinement.get("theta") if model.refinement else None
         for i in range(st.inner):
             rng = np.random.default_rng([st.seed, b, i])
-            m_i, _ = _identify(st, _redraw(st, yhat_b, e_b, rng), start)
+            m_i, _ = _identify(st, _redraw(st, yhat_b, e_b, rng, spectrum_b), start)
             if m_i is not None:
                 rows.append(m_i.parameters())
         inner = np.array(rows)
     return b, model.parameters(), model.stable, "", inner
+
+
+def _redraw_data(st: DrawState, y: NDArray[np.float64]) -> IOData:
+    """The record of a redraw: the checked record's input with the output ``y``.
+
+    Only the output is new, and it is the model's response plus a surrogate of a residual:
+    it is checked for finiteness only, not validated again as a user's record is (a
+    hundredth of a second per redraw of a million samples).
+    """
+    y2 = _columns(y)
+    if st.base is None:
+        return IOData(u=st.u, y=y2, dt=st.dt)
+    if not np.all(np.isfinite(y2)):
+        bad = np.argwhere(~np.isfinite(y2))[0]
+        raise InputError(
+            f"output has a non-finite value ({y2[bad[0], bad[1]]}) at sample {bad[0] + 1}, "
+            f"channel {bad[1] + 1}: the redraw overflowed"
+        )
+    out = copy.copy(st.base)
+    object.__setattr__(out, "y", y2)
+    return out
 
 
 def _columns(y: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -465,6 +510,8 @@ def bootstrap_nominal(
         settings=settings,
         refit=refit,
         template=nominal if refit is not None else None,
+        y_e_spectrum=None if resampling == "block" else np.fft.rfft(y_e, axis=0),
+        base=data,
     )
     # Tasks: one per draw with a second level (heavy), the light ones in chunks small
     # enough that the workers finish together (8 per worker; a 2 x 28 draw takes 0.5 s).

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ..data import IOData
 from ..errors import InputError
-from ..simulate import free_response, simulate
+from ..simulate import decay_samples, free_response, simulate
 from ..transfer import params_from_tf, ss_to_tf
 from .era import MAX_HANKEL_SIZE, Mode, default_hankel_shape, era, modal_table
 from .okid import OKIDResult, default_observer_order, okid, system_markov
@@ -409,21 +409,27 @@ def response_with_initial_state(model: NominalModel, data: IOData) -> NDArray[np
     True
     """
     # An unstable model overflows over a long record: the caller says what that means.
+    # Past the free responses' decay (exact zeros) the rows add nothing to the least squares.
+    K = decay_samples(model.A, data.samples)
     with np.errstate(over="ignore", invalid="ignore"):
         forced = simulate(model.A, model.B, model.C, model.D, data.u)
-        free = free_response(model.A, model.C, data.samples)  # (N, q, n)
+        free = free_response(model.A, model.C, K)  # (K, q, n)
     if not (np.all(np.isfinite(forced)) and np.all(np.isfinite(free))):
         return None
     if data.outputs == 1:
-        x0, *_ = np.linalg.lstsq(free[:, 0, :], data.y[:, 0] - forced[:, 0], rcond=None)
-        return forced[:, 0] + free[:, 0, :] @ x0
+        x0, *_ = np.linalg.lstsq(free[:, 0, :], data.y[:K, 0] - forced[:K, 0], rcond=None)
+        out = forced[:, 0].copy()
+        out[:K] += free[:, 0, :] @ x0
+        return out
     w = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
     x0, *_ = np.linalg.lstsq(
         (free * w[None, :, None]).reshape(-1, model.order),
-        ((data.y - forced) * w).reshape(-1),
+        ((data.y[:K] - forced[:K]) * w).reshape(-1),
         rcond=None,
     )
-    return forced + free @ x0
+    out = forced.copy()
+    out[:K] += free @ x0
+    return out
 
 
 def validation_fit_percent(model: NominalModel, data: IOData) -> NDArray[np.float64]:

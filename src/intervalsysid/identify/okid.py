@@ -467,6 +467,10 @@ def _qr_factor(us: NDArray[np.float64], ys: NDArray[np.float64], p: int) -> NDAr
     return R
 
 
+_GRAM_BLOCK = 16384
+"""Samples per block of the Gram matrix's lag sums (a block of a few channels fits the cache)."""
+
+
 def _gram_factor(v: NDArray[np.float64], p: int) -> NDArray[np.float64] | None:
     """The same triangular factor as :func:`_qr_factor`, from the Gram matrix.
 
@@ -477,11 +481,20 @@ def _gram_factor(v: NDArray[np.float64], p: int) -> NDArray[np.float64] | None:
     Returns None when the Gram matrix is not numerically positive definite.
     """
     N, c = v.shape
-    head = v[p:]
     S = np.empty((p + 1, p + 1, c, c))  # S[i, j, a, b]
+    # The lag-0 sums block by block, channels as contiguous rows: each block and its lagged
+    # windows stay in the cache for all p + 1 lags (six times faster on a million samples
+    # than p + 1 passes over the whole record).
+    vt = np.ascontiguousarray(v.T)
+    S0 = np.zeros((p + 1, c, c))
+    for start in range(p, N, _GRAM_BLOCK):
+        stop = min(start + _GRAM_BLOCK, N)
+        block = vt[:, start:stop]
+        for j in range(p + 1):
+            S0[j] += block @ vt[:, start - j : stop - j].T
     for j in range(p + 1):
-        S[0, j] = head.T @ v[p - j : N - j]
-        S[j, 0] = S[0, j].T
+        S[0, j] = S0[j]
+        S[j, 0] = S0[j].T
     early = v[p - 1 :: -1][:p]  # v(p-1-i), i = 0..p-1
     late = v[N - 1 : N - 1 - p : -1]  # v(N-1-i), i = 0..p-1
     corr = np.einsum("ia,jb->ijab", early, early) - np.einsum("ia,jb->ijab", late, late)

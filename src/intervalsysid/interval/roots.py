@@ -871,6 +871,10 @@ def _boundary_note(
     return None
 
 
+_VECTOR_MARKERS = 2000
+"""Above this many extra roots in a panel, their markers are rasterised in vector formats."""
+
+
 def plot_root_clusters(
     clusters: RootClusters,
     *,
@@ -1034,7 +1038,16 @@ def plot_root_clusters(
         ax.plot(cr.real, cr.imag, "k+", markersize=8, zorder=4)
         if extra is not None:
             ev = extra[in_view(extra)]
-            ax.plot(ev.real, ev.imag, "*", color="C3", markersize=5)
+            # Thousands of markers (a long record's realised models): one raster layer in
+            # an SVG, which would otherwise hold an element per marker (5 MB).
+            ax.plot(
+                ev.real,
+                ev.imag,
+                "*",
+                color="C3",
+                markersize=5,
+                rasterized=ev.size > _VECTOR_MARKERS,
+            )
         if nominal is not None:
             nv = nominal[in_view(nominal)]
             ax.plot(nv.real, nv.imag, "x", color="C1", markersize=6, zorder=4)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..interval._poly import companion_roots
 from ..units import frequency_unit
 
 if TYPE_CHECKING:
@@ -427,7 +428,8 @@ def cluster_figure(result: QuantifyResult, family: str = "discrete_structure2") 
 
         p_s0, rows = bilinear_deltas(rows, p0, m, result.nominal.num_degree, result.data.dt)
         p0 = p_s0
-    poles = np.concatenate([np.roots(np.r_[1.0, (p0 + dp)[:m]]) for dp in rows])
+    # One batched eigenvalue call: a long record realises thousands of models.
+    poles = companion_roots((p0 + np.atleast_2d(rows))[:, :m]).astype(complex).ravel()
     why = (
         "a calibrated family is sized by the bootstrap, not built from the realised models"
         if family.endswith("calibrated")

@@ -283,9 +283,8 @@ def render_report(
         out.append(_figure(figs.get("noise"), "Error from process and measurement noise (Fig. 5)"))
     real = record.get("realizations")
     if real:
-        pr = sorted(real["perp_ratio"])
-        med = pr[len(pr) // 2] if pr else None
-        worst_fit = max(real["fit_error"]) if real["fit_error"] else None
+        med = real.get("median_perp_ratio")
+        worst_fit = real.get("max_fit_error")
         out.append(
             f"<p>Realisations ({html.escape(real['weighting'])} weighting, "
             f"{html.escape(real['method'])}): {real['n_points']} models, each fitting "
