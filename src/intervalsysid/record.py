@@ -465,9 +465,10 @@ def quantify_record(
             out["analysis"][name] = {"skipped": result.analysis_skipped[name]}
         elif name in result.analysis:
             an = result.analysis[name]
-            entry = an.to_dict()
             env = an.envelope
-            if sidecar and env.frequency_hz.size > ARRAY_LIMIT:
+            beside = sidecar and env.frequency_hz.size > ARRAY_LIMIT
+            entry = an.to_dict(envelope=not beside)
+            if beside:
                 assert arrays is not None
                 keys = [
                     "magnitude_lower",

@@ -71,10 +71,14 @@ class FamilyAnalysis:
     def __repr__(self) -> str:
         return f"<FamilyAnalysis: {self.summary().splitlines()[0]}>"
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dictionary in the ``analysis.json`` layout."""
+    def to_dict(self, envelope: bool = True) -> dict[str, Any]:
+        """JSON-ready dictionary in the ``analysis.json`` layout.
+
+        ``envelope=False`` leaves the envelope out (``None``): a caller that stores a long
+        envelope's arrays elsewhere need not turn half a million points into lists first.
+        """
         return {
-            "envelope": self.envelope.to_dict(),
+            "envelope": self.envelope.to_dict() if envelope else None,
             "root_clusters": self.root_clusters.to_list(),
             "stability": self.stability.to_dict(),
         }
