@@ -165,12 +165,17 @@ def test_terminal_and_report_show_them(minimast_run):
     from intervalsysid.report import render_report
 
     say = _Say(quiet=False)
-    say.console = Console(file=io.StringIO(), width=120, highlight=False)
+    # An 80-column terminal (or a log): every interval whole, nothing cut to an ellipsis.
+    say.console = Console(file=io.StringIO(), width=80, highlight=False)
     say._calibrated_modes(minimast_run, "Hz")
     text = say.console.file.getvalue()
     assert "Modal intervals of the calibrated family (95 %, double bootstrap" in text
-    first = minimast_run.calibrated.modes["discrete"]["modes"][0]
-    assert f"{first['frequency_hz'][0]:.5g}" in text
+    assert "…" not in text and max(len(line) for line in text.splitlines()) <= 80
+    for md in minimast_run.calibrated.modes["discrete"]["modes"]:
+        lo, hi = md["frequency_hz"]
+        assert f"[{lo:.5g}, {hi:.5g}]" in text
+        lo, hi = md["damping_ratio"]
+        assert f"[{100 * lo:.4g}, {100 * hi:.4g}]" in text
     html = render_report(quantify_record(minimast_run, "run"))
     assert "Calibrated family: modal intervals (95 %, from the redraws' poles)" in html
     assert "factor k" in html

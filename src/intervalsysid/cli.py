@@ -748,15 +748,9 @@ class _Say:
             f"{cal.modes['method']}, from the redraws' poles) beside structure 3",
             title_justify="left",
         )
-        for col in (
-            "#",
-            f"f {unit}",
-            "interval",
-            "structure 3",
-            "zeta %",
-            "interval",
-            "structure 3",
-        ):
+        # A row per mode and quantity: side by side, the two quantities' intervals made a
+        # table of 100 characters, squeezed unreadable in an 80-column terminal or log.
+        for col in ("#", "", "nominal", "interval", "structure 3"):
             table.add_column(col, justify="right", no_wrap=True)
 
         def span(r: Any, scale: float = 1.0, digits: int = 4) -> str:
@@ -771,12 +765,18 @@ class _Say:
             )
             table.add_row(
                 str(i),
+                f"f {unit}",
                 f"{md['nominal_frequency_hz']:.4f}",
                 span(md["frequency_hz"], digits=5),
                 span(near["frequency_hz"] if near else None, digits=5),
+            )
+            table.add_row(
+                "",
+                "zeta %",
                 f"{100 * md['nominal_damping_ratio']:.3f}",
                 span(md["damping_ratio"], 100.0),
                 span(near["damping_ratio"] if near else None, 100.0),
+                end_section=i < len(modes),
             )
         self.console.print(table)
 
