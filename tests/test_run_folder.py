@@ -86,3 +86,32 @@ def test_settings_used_are_in_the_command_order(minimast_run):
     assert list(used)[-3:] == ["calibration", "inner_bootstrap", "calibration_draws"]
     assert used["level"] == minimast_run.selection.level and used["observer_order"] == 24
     assert used["ranges"] is None and used["auto_ranges"] is False
+
+
+def test_figures_in_png_alone_or_none(run_cli, record_csv, minimast_run, tmp_path):
+    args = ["--order", "6", "--ranges", "0.6:1.0", "--bound", "5e-8", "--bootstrap", "0"]
+    r = run_cli("run", record_csv, *args, "--figures", "png", "--out", tmp_path / "png", "-q")
+    assert r.code == 0, r.err
+    names = {p.name for p in (tmp_path / "png").iterdir()}
+    assert "envelope_discrete_structure2.png" in names and not any(
+        n.endswith(".svg") for n in names
+    )
+    r = run_cli("run", record_csv, *args, "--figures", "none", "--out", tmp_path / "none", "-q")
+    assert r.code == 0, r.err
+    files, rec, toml = _folder(tmp_path / "none")
+    assert not any(n.endswith((".png", ".svg")) for n in files)
+    assert {"result.json", "report.html", "model.mat"} <= set(files)
+    assert "--figures none" in (tmp_path / "none" / "report.html").read_text()
+    assert "figures" not in toml  # how to write the outputs, not what to compute
+    # The numbers do not depend on the figures.
+    assert rec["families"] == _folder(tmp_path / "png")[1]["families"]
+    r = run_cli("run", record_csv, *args, "--figures", "eps", "--out", tmp_path / "x", "-q")
+    assert r.code == 2 and "'eps' is not one of 'all', 'png', 'none'" in r.err
+    with pytest.raises(isd.InputError, match="unknown figures 'eps': use all, png, none"):
+        write_run(
+            tmp_path / "y",
+            minimast_run,
+            RunSettings(isd.IdentifySettings(6)),
+            figures="eps",
+        )
+    assert not (tmp_path / "y").exists()

@@ -56,7 +56,7 @@ def _common(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 # Options that say how to run, not what to compute: never part of the recorded settings.
-_RUN_CONTROL = {"out", "force", "quiet", "timings", "config", "debug", "jobs"}
+_RUN_CONTROL = {"out", "force", "quiet", "timings", "config", "debug", "jobs", "figures"}
 
 
 def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None) -> None:
@@ -153,6 +153,16 @@ def _jobs_option(f: Callable[..., Any]) -> Callable[..., Any]:
         type=click.IntRange(min=1, max=1024),
         default=None,
         help="Worker processes for the bootstrap and the figures (default: the cores).",
+    )(f)
+
+
+def _figures_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    return click.option(
+        "--figures",
+        type=click.Choice(["all", "png", "none"]),
+        default="all",
+        show_default=True,
+        help="Figures in PNG and SVG, in PNG alone, or none (report.html then has no figures).",
     )(f)
 
 
@@ -298,6 +308,7 @@ def demo() -> None:
 @demo.command("minimast")
 @_settings_options(BenchmarkSettings, IdentifySettings, UncertaintySettings, defaults={"order": 6})
 @_jobs_option
+@_figures_option
 @_out_options
 @_config_option
 @_common
@@ -317,8 +328,16 @@ def demo_minimast_cmd(**kw: Any) -> None:
         run = minimast_demo(bench, ident, unc, timer, progress=bars.step)
         settings = RunSettings(ident, unc, benchmark=run.settings, auto_ranges=kw["auto_ranges"])
         with timer.stage("write outputs"):
-            bars.start("figures", figure_count(run.result, run))
-            write_run(folder, run.result, settings, run, progress=bars.figure, jobs=kw["jobs"])
+            bars.start("figures", figure_count(run.result, run) if kw["figures"] != "none" else 0)
+            write_run(
+                folder,
+                run.result,
+                settings,
+                run,
+                progress=bars.figure,
+                jobs=kw["jobs"],
+                figures=kw["figures"],
+            )
     say.summary(run.result.identified, kw["out"], quantified=run.result, benchmark=run.benchmark)
     say.timings(timer, kw["timings"])
 
@@ -331,6 +350,7 @@ def demo_minimast_cmd(**kw: Any) -> None:
     defaults={"order": 10, "samples": 8192, "calibration": "loo"},
 )
 @_jobs_option
+@_figures_option
 @_out_options
 @_config_option
 @_common
@@ -351,7 +371,7 @@ def demo_modal_cmd(**kw: Any) -> None:
         run = modal_demo(bench, ident, unc, timer, progress=bars.step)
         settings = RunSettings(ident, unc, benchmark=run.settings, auto_ranges=kw["auto_ranges"])
         with timer.stage("write outputs"):
-            write_run(folder, run.result, settings, run, jobs=kw["jobs"])
+            write_run(folder, run.result, settings, run, jobs=kw["jobs"], figures=kw["figures"])
     say.summary(run.result.identified, kw["out"], quantified=run.result)
     if not say.quiet:
         for name, v in run.benchmark["membership"].items():
@@ -410,6 +430,7 @@ def identify_cmd(**kw: Any) -> None:
     DataSettings, IdentifySettings, UncertaintySettings, required=("order",), auto_order=True
 )
 @_jobs_option
+@_figures_option
 @_out_options
 @_config_option
 @_common
@@ -441,8 +462,15 @@ def run_cmd(**kw: Any) -> None:
         else:
             result = quantify(records[0], settings.identify, unc, timer, progress=bars.step)
         with timer.stage("write outputs"):
-            bars.start("figures", figure_count(result))
-            write_run(folder, result, settings, progress=bars.figure, jobs=kw["jobs"])
+            bars.start("figures", figure_count(result) if kw["figures"] != "none" else 0)
+            write_run(
+                folder,
+                result,
+                settings,
+                progress=bars.figure,
+                jobs=kw["jobs"],
+                figures=kw["figures"],
+            )
     say.summary(result.identified, kw["out"], quantified=result)
     say.timings(timer, kw["timings"])
 

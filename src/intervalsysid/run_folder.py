@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .config import dump_toml
+from .errors import InputError
 from .outputs import OutputFolder, claim_output_dir, safe_stem, write_json
 from .results import IdentifyResult, QuantifyResult
 from .settings import (
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
     from .interval import Controller, FamilyAnalysis
 
 __all__ = [
+    "FIGURES",
     "RunSettings",
     "figure_count",
     "printable",
@@ -87,6 +89,11 @@ class RunSettings:
         if self.benchmark is not None:
             return "demo minimast"
         return "identify" if self.uncertainty is None else "run"
+
+
+FIGURES: dict[str, tuple[str, ...]] = {"all": ("png", "svg"), "png": ("png",), "none": ()}
+"""``--figures``: the formats each figure is written in (``all`` is
+:data:`~intervalsysid.report.figures.FORMATS`)."""
 
 
 def _ranges_text(ranges: Any) -> str | None:
@@ -173,6 +180,7 @@ def write_run(
     progress: Callable[[str], None] | None = None,
     jobs: int | None = None,
     executor: Executor | None = None,
+    figures: str = "all",
 ) -> Path:
     """Write the run folder of ``result`` (what ``identify``, ``run`` or ``demo`` write).
 
@@ -193,6 +201,9 @@ def write_run(
     jobs, executor
         Where the figures are drawn (see
         :func:`~intervalsysid.report.run.write_run_figures`).
+    figures : {"all", "png", "none"}
+        The figures' formats (:data:`FIGURES`): PNG and SVG, PNG alone, or no figure (a
+        batch of records, a run on a server; ``report.html`` says so).
 
     Returns
     -------
@@ -210,13 +221,16 @@ def write_run(
     >>> sorted(p.name for p in out.iterdir())
     ['.intervalsysid', 'result.json', 'settings.toml']
     """
+    if figures not in FIGURES:
+        raise InputError(f"unknown figures '{figures}': use {', '.join(FIGURES)}")
+    formats = FIGURES[figures]
     if isinstance(folder, OutputFolder):
-        return _write(folder, result, settings, benchmark, progress, jobs, executor)
+        return _write(folder, result, settings, benchmark, progress, jobs, executor, formats)
     inputs = [] if settings.data is None or settings.data.path is None else [settings.data.path]
     if settings.data is not None:
         inputs += list(settings.data.records)
     with claim_output_dir(folder, force, inputs) as claimed:
-        return _write(claimed, result, settings, benchmark, progress, jobs, executor)
+        return _write(claimed, result, settings, benchmark, progress, jobs, executor, formats)
 
 
 def _write(
@@ -227,6 +241,7 @@ def _write(
     progress: Callable[[str], None] | None,
     jobs: int | None,
     executor: Executor | None,
+    formats: tuple[str, ...] = ("png", "svg"),
 ) -> Path:
     from .record import ARRAYS_FILE, identify_record, provenance_record, quantify_record
 
@@ -244,7 +259,7 @@ def _write(
     from .multichannel import MultichannelResult
 
     if isinstance(result, MultichannelResult):
-        return _write_multichannel(folder, result, settings, extra, benchmark)
+        return _write_multichannel(folder, result, settings, extra, benchmark, formats)
     if isinstance(result, QuantifyResult):
         record = quantify_record(result, command, extra=extra, arrays=arrays)
     else:
@@ -261,7 +276,7 @@ def _write(
                 write_csv(tmp / "data.csv", benchmark.record.data)
             if arrays:
                 np.savez_compressed(tmp / ARRAYS_FILE, **arrays)
-            _write_report(tmp, result, final, benchmark, progress, jobs, executor)
+            _write_report(tmp, result, final, benchmark, progress, jobs, executor, formats)
         write_json(tmp / "result.json", final)
     return folder.path
 
@@ -272,6 +287,7 @@ def _write_multichannel(
     settings: RunSettings,
     extra: dict[str, Any],
     benchmark: DemoRun | None = None,
+    formats: tuple[str, ...] = ("png", "svg"),
 ) -> Path:
     """A multi-channel run: settings, result.json, the families, the figures, report.html and
     the model in MATLAB form."""
@@ -296,7 +312,7 @@ def _write_multichannel(
 
         # The figures, then report.html (which embeds them), then model.mat (the nominal
         # model, every family and the modal intervals).
-        figures = write_mimo_figures(tmp, result)
+        figures = write_mimo_figures(tmp, result, formats=formats)
         write_mimo_report(tmp / "report.html", final, figures)
         export_mimo_mat(tmp / "model.mat", result)
         if arrays:
@@ -315,12 +331,13 @@ def _write_report(
     progress: Callable[[str], None] | None,
     jobs: int | None,
     executor: Executor | None,
+    formats: tuple[str, ...] = ("png", "svg"),
 ) -> None:
     """The figures, then ``report.html`` (which embeds them), then ``model.mat``."""
     from .report import export_mat, write_report, write_run_figures
 
     extras = None if benchmark is None else benchmark.figure_inputs
-    figures = write_run_figures(tmp, result, extras, progress, jobs, executor)
+    figures = write_run_figures(tmp, result, extras, progress, jobs, executor, formats)
     study = None
     if benchmark is not None:  # the benchmark: show the published coverage study
         from .examples.minimast import coverage_study

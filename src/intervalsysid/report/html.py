@@ -207,6 +207,11 @@ def render_report(
     if warnings:
         items = "".join(f"<li>{html.escape(w)}</li>" for w in warnings)
         out.append(f'<div class="warn"><b>Warnings</b><ul>{items}</ul></div>')
+    if record.get("families") and not figs:
+        out.append(
+            "<p><i>No figures: the run was written without them (<code>--figures none</code>); "
+            "every number is in the tables below and in result.json.</i></p>"
+        )
 
     nom = record.get("nominal")
     if nom:

@@ -41,7 +41,7 @@ from ..errors import InputError
 from ..interval.mimo_analysis import channel_envelopes, widened
 from ..jsonutil import float_list, float_or_none
 from .export import box_fields
-from .figures import save_figure
+from .figures import FORMATS, save_figure
 from .html import _MARGIN_NOTE  # one text for both reports
 
 if TYPE_CHECKING:
@@ -906,6 +906,7 @@ def write_mimo_figures(
     result: MultichannelResult,
     channels: str | Iterable[Any] | None = None,
     family: str | None = None,
+    formats: tuple[str, ...] = FORMATS,
 ) -> dict[str, Path]:
     """Write the figures of a multi-channel run (PNG and SVG) and ``channel_summary.json``.
 
@@ -917,6 +918,8 @@ def write_mimo_figures(
         The channel matrix's channels (:func:`choose_channels`; e.g. ``"y3/u1,y7/u2"``).
     family : str, optional
         The family shown per channel (default: :func:`report_family`).
+    formats : tuple of str
+        The figures' formats (default PNG and SVG); empty: no figure, only the summary.
 
     Returns
     -------
@@ -942,11 +945,11 @@ def write_mimo_figures(
         "singular_values": lambda: singular_values_figure(result),
         "mode_shapes": lambda: mode_shapes_figure(summary),
     }
-    for name in MIMO_FIGURES:
+    for name in MIMO_FIGURES if formats else ():
         fig = drawers[name]()
         if fig is None:
             continue
-        save_figure(fig, folder / name)
+        save_figure(fig, folder / name, formats)
         out[name] = folder / f"{name}.png"
     path = folder / SUMMARY_FILE
     path.write_text(

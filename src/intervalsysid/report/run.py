@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..parallel import default_jobs, process_pool, run_tasks, stop_pool, worker_state
 from .figures import (
+    FORMATS,
     calibration_curve_figure,
     cluster_figure,
     envelope_figure,
@@ -52,7 +53,11 @@ def figure_jobs(result: QuantifyResult, benchmark: dict[str, Any] | None = None)
 
 
 def draw_figure(
-    result: QuantifyResult, benchmark: dict[str, Any] | None, folder: Path, name: str
+    result: QuantifyResult,
+    benchmark: dict[str, Any] | None,
+    folder: Path,
+    name: str,
+    formats: tuple[str, ...] = FORMATS,
 ) -> str:
     """Draw the figure ``name`` of :func:`figure_jobs` into ``folder`` (PNG and SVG)."""
     bench = benchmark or {}
@@ -68,7 +73,7 @@ def draw_figure(
         fig = calibration_curve_figure(bench["calibration_curve"])
     else:
         fig = cluster_figure(result, name.removeprefix("clusters_"))
-    save_figure(fig, Path(folder) / name)
+    save_figure(fig, Path(folder) / name, formats)
     return name
 
 
@@ -88,7 +93,7 @@ def _by_cost(names: list[str]) -> list[str]:
 
 def _draw_in_worker(name: str) -> str:
     st = worker_state("figures")
-    return draw_figure(st["result"], st["benchmark"], st["folder"], name)
+    return draw_figure(st["result"], st["benchmark"], st["folder"], name, st["formats"])
 
 
 def write_run_figures(
@@ -98,6 +103,7 @@ def write_run_figures(
     progress: Callable[[str], None] | None = None,
     jobs: int | None = None,
     executor: Executor | None = None,
+    formats: tuple[str, ...] = FORMATS,
 ) -> dict[str, Path]:
     """Write the Figs. 4-8 analogs (PNG and SVG) into ``folder``; returns name -> PNG path.
 
@@ -115,6 +121,9 @@ def write_run_figures(
         1 draws here).  Drawing is most of the time of a run.
     executor : concurrent.futures.Executor, optional
         Where to draw instead (the result travels with each task).
+    formats : tuple of str
+        The formats of each figure (default PNG and SVG; ``("png",)`` for PNG alone).  Empty:
+        no figure is drawn (``{}``).
 
     Examples
     --------
@@ -125,7 +134,7 @@ def write_run_figures(
     (['clusters_continuous_structure2', 'clusters_discrete_structure2'], True)
     """
     folder = Path(folder)
-    names = figure_jobs(result, benchmark)
+    names = figure_jobs(result, benchmark) if formats else []
     out = {name: folder / f"{name}.png" for name in names}
 
     def step(name: str) -> None:
@@ -133,14 +142,14 @@ def write_run_figures(
             progress(name)
 
     if executor is not None:
-        tasks = [(result, benchmark, folder, name) for name in names]
+        tasks = [(result, benchmark, folder, name, formats) for name in names]
         done = run_tasks(draw_figure, tasks, executor)
         for name in done:
             step(name)
         return out
     workers = min(jobs or min(default_jobs(), 4), len(names))
     if workers > 1:
-        state = {"result": result, "benchmark": benchmark, "folder": folder}
+        state = {"result": result, "benchmark": benchmark, "folder": folder, "formats": formats}
         with process_pool(workers, {"figures": state}) as pool:
             try:
                 # The slowest first (envelopes, then clusters): the workers end together.
@@ -153,6 +162,6 @@ def write_run_figures(
                 raise
         return out
     for name in names:
-        draw_figure(result, benchmark, folder, name)
+        draw_figure(result, benchmark, folder, name, formats)
         step(name)
     return out
