@@ -1,8 +1,12 @@
 """Settings files: TOML gives the defaults, the command line overrides, the run records both."""
 
 import json
+import tomllib
 
 import pytest
+import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from intervalsysid.config import dump_toml, read_settings
 
@@ -96,3 +100,26 @@ def test_dump_round_trip(tmp_path):
     back = read_settings(tmp_path / "s.toml")
     settings.pop("none")
     assert back == settings
+
+
+def test_any_string_round_trips_through_tomllib():
+    # tomli_w writes the strings: a newline, a tab, control characters, quotes, a
+    # backslash and non-ASCII text all read back as written (one key per line).
+    value = "line1\nline2\ttab\x00\x01\x1b\x7f \"quoted\" 'single' back\\slash é ✓ 𝔘"
+    settings = {"data": value, "inputs": [value, "u2"], "ranges": [[0.6, 1.0]], "order": 6}
+    text = dump_toml(settings, "header")
+    assert tomllib.loads(text) == settings
+    lines = text.splitlines()
+    assert lines[1] == f"data = {_toml(value)}"
+    assert lines[2] == f'inputs = [{_toml(value)}, "u2"]'
+
+
+@given(st.lists(st.text(), min_size=1, max_size=4))
+@settings(max_examples=50)
+def test_generated_strings_round_trip(texts):
+    values = {"data": texts[0], "inputs": texts}
+    assert tomllib.loads(dump_toml(values)) == values
+
+
+def _toml(text):
+    return tomli_w.dumps({"v": text})[4:-1]

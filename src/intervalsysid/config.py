@@ -23,6 +23,8 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+import tomli_w
+
 from .errors import InputError
 from .files import check_input_file
 
@@ -218,56 +220,41 @@ def settings_for_command(
     return out
 
 
-_TOML_ESCAPES = {
-    "\\": "\\\\",
-    '"': '\\"',
-    "\b": "\\b",
-    "\t": "\\t",
-    "\n": "\\n",
-    "\f": "\\f",
-    "\r": "\\r",
-}
-
-
-def _toml_string(text: str) -> str:
-    r"""A TOML basic string: every control character escaped (a name may hold a newline).
-
-    Examples
-    --------
-    >>> print(_toml_string('a"b\nc' + chr(1)))
-    "a\"b\nc\u0001"
-    """
-    out = []
-    for ch in text:
-        if ch in _TOML_ESCAPES:
-            out.append(_TOML_ESCAPES[ch])
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04X}")
-        elif 0xD800 <= ord(ch) <= 0xDFFF:
-            out.append("\\uFFFD")  # a lone surrogate (from undecodable bytes) is not text
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
+def _writable(text: str) -> str:
+    # A lone surrogate (from undecodable bytes in a file name) is not text: neither UTF-8 nor
+    # TOML can hold it.
+    return "".join("\ufffd" if 0xD800 <= ord(ch) <= 0xDFFF else ch for ch in text)
 
 
 def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError("TOML settings must be finite")
-        return repr(value)
-    if isinstance(value, str):
-        return _toml_string(value)
+    r"""One TOML value on one line, written by ``tomli_w`` (arrays inline, for readability).
+
+    tomli_w does the escaping (every control character, quotes, backslashes) and the
+    number formatting; only the layout of arrays is ours: ``[0.6, 1.0]`` on the key's line
+    rather than one element per line.
+
+    Examples
+    --------
+    >>> print(_toml_value('a"b\nc' + chr(1)), _toml_value([["u", 1.5], [True]]))
+    "a\"b\nc\u0001" [["u", 1.5], [true]]
+    """
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError("TOML settings must be finite")
+    if isinstance(value, str):
+        value = _writable(value)
+    elif not isinstance(value, (bool, int, float)):
+        raise TypeError(f"cannot write {type(value).__name__} to TOML")
+    return tomli_w.dumps({"v": value}).removeprefix("v = ").removesuffix("\n")
 
 
 def dump_toml(settings: Mapping[str, Any], header: str | None = None) -> str:
     """Flat TOML text of ``settings`` (``None`` values, meaning "the default", are left out).
+
+    One ``key = value`` line per setting, values written by ``tomli_w`` (so any string,
+    with newlines, control characters or quotes, reads back unchanged), after ``header``
+    as ``#`` comment lines.
 
     Examples
     --------
