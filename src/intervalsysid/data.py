@@ -2,7 +2,8 @@
 
 A record is an input ``u`` (samples x inputs), an output ``y`` (samples x outputs), the
 sampling period ``dt`` and channel names.  Files are CSV with a header row, NumPy
-``.npz`` or MATLAB ``.mat`` (v5/v7; v7.3 is HDF5 and is refused with the fix).
+``.npz``, MATLAB ``.mat`` (v5/v7; v7.3 is HDF5 and is refused with the fix) or Universal
+File Format ``.uff``/``.unv`` time records (data-set 58, :mod:`intervalsysid.uff`).
 
 Channels are chosen by *specs*:
 
@@ -11,6 +12,8 @@ Channels are chosen by *specs*:
   ``robot_arm_dat:1``, ``flexible_structure_dat:3-30``, ``X:1+4``.  A vector or a whole
   matrix variable without columns gives all its columns; samples are the longer
   dimension of a matrix (channels may be stored in rows or in columns).
+- ``.uff`` / ``.unv``: a record's ID line 1 (its channel name) or its number among the
+  file's data-set 58 records, from 1: ``force``, ``3``.
 
 Several specs (separated by commas, or given repeatedly) make a multi-channel input or
 output.  Every problem a user can fix raises :class:`~intervalsysid.errors.InputError`.
@@ -239,13 +242,13 @@ def load_data(
     ----------
     path : path-like
         The file. The format follows the suffix (``.csv``/``.txt``/``.tsv``, ``.npz``,
-        ``.mat``).
+        ``.mat``, ``.uff``/``.unv``).
     inputs, outputs : str or sequence of str, optional
         Channel specs (see the module docstring). Default ``u`` and ``y``.
     dt : float, optional
         Sampling period in seconds. Needed unless the file has a uniform time column
-        (CSV ``t``/``time``) or a ``dt``/``Ts``/``t`` variable (``.npz``/``.mat``); when both
-        are given they must agree.
+        (CSV ``t``/``time``), a ``dt``/``Ts``/``t`` variable (``.npz``/``.mat``) or UFF
+        records (their abscissa increment); when both are given they must agree.
     time : str, optional
         Name of the time column/variable (default: ``t`` or ``time`` if present).
 
@@ -276,10 +279,17 @@ def load_data(
         u, y, in_names, out_names, t, file_dt = _load_csv(p, in_specs, out_specs, time)
     elif suffix in (".npz", ".mat"):
         u, y, in_names, out_names, t, file_dt = _load_arrays(p, in_specs, out_specs, time)
+    elif suffix in (".uff", ".unv"):
+        from .uff import read_uff
+
+        if time is not None:
+            raise InputError(f"'{p.name}' is a UFF file: its records carry dt, drop --time")
+        u, y, in_names, out_names, file_dt = read_uff(p, in_specs, out_specs)
+        t = None
     else:
         raise InputError(
             f"unknown data format '{p.suffix}' of '{p.name}': use .csv (with a header), "
-            ".npz or .mat"
+            ".npz, .mat or .uff/.unv"
         )
     _check_samples(u.shape[0])
     sample_dt = _resolve_dt(dt, t, file_dt, u.shape[0], p.name)
