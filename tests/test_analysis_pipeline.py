@@ -5,6 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from intervalsysid.schemas import validate
+
 
 @pytest.fixture(scope="module")
 def run(minimast_run):
@@ -91,6 +93,7 @@ def test_analyze_command(run_cli, tmp_path):
     assert r.code == 0, r.err
     assert "robustly stable" in r.out
     rec = json.loads((tmp_path / "a" / "analysis.json").read_text())
+    validate("analysis", rec)
     assert rec["family"] == "discrete_structure2"
     assert rec["figures"] == ["envelope", "root_clusters"]
     f = rec["envelope"]["frequency_hz"]
@@ -110,6 +113,8 @@ def test_analyze_command(run_cli, tmp_path):
     (tmp_path / "fam.json").write_text(json.dumps(fam))
     ctrl = {"domain": "z", "dt": 0.02, "numerator": [1e3], "denominator": [1.0]}
     (tmp_path / "c.json").write_text(json.dumps(ctrl))
+    validate("family", fam)
+    validate("controller", ctrl)
     r = run_cli(
         "analyze",
         tmp_path / "fam.json",
@@ -121,6 +126,7 @@ def test_analyze_command(run_cli, tmp_path):
     )
     assert r.code == 0, r.err
     rec = json.loads((tmp_path / "b" / "analysis.json").read_text())
+    validate("analysis", rec)
     assert rec["controller"]["numerator"] == [1e3]
     assert isinstance(rec["stability"]["robustly_stable"], bool)
 

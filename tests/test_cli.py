@@ -10,6 +10,7 @@ import pytest
 
 from intervalsysid.data import write_csv
 from intervalsysid.examples import minimast
+from intervalsysid.schemas import validate
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +43,7 @@ def test_demo_writes_data_and_result(run_cli, tmp_path):
     ):
         assert {f"{fig}.png", f"{fig}.svg"} <= names
     rec = json.loads((out / "result.json").read_text())
+    validate("result", rec)
     assert rec["schema"].startswith("intervalsysid.result/")
     assert rec["data"]["samples"] == 2000 and rec["data"]["dt"] == 0.02
     nom = rec["nominal"]
@@ -60,6 +62,7 @@ def test_identify_on_a_csv(run_cli, demo_csv, tmp_path):
     assert r.code == 0, r.err
     assert "ms  total" in r.out
     rec = json.loads((out / "result.json").read_text())
+    validate("result", rec)
     assert rec["command"] == "identify"
     assert rec["nominal"]["num_degree"] == 5  # D found insignificant
     assert rec["data"]["source"] == "minimast.csv"  # no directories outside provenance
@@ -146,6 +149,7 @@ def test_mimo_identify_from_npz(run_cli, tmp_path):
     r = run_cli("identify", tmp_path / "m.npz", "--order", "3", "--out", tmp_path / "o")
     assert r.code == 0, r.err
     rec = json.loads((tmp_path / "o" / "result.json").read_text())
+    validate("result", rec)
     assert np.array(rec["nominal"]["num"]).shape == (2, 2, 3)
     assert rec["nominal"]["parameters"] is None
     poles = sorted(p[0] for p in rec["nominal"]["poles"])
@@ -277,6 +281,7 @@ def test_family_names_from_a_file_never_become_paths(run_cli, tmp_path):
     assert (victim / "victim.png").read_text() == "precious"
     assert not list(tmp_path.parent.glob("escaped*"))
     rec = json.loads((out / "analysis.json").read_text())
+    validate("analysis", rec)
     assert list(rec["families"]) == names  # the names are kept as data
     stems = [rec["families"][n]["figures"][0].removesuffix("_envelope") for n in names]
     assert len(set(stems)) == len(names)

@@ -13,6 +13,7 @@ from intervalsysid.examples import modal
 from intervalsysid.families.matrix import matrix_parameter_membership as membership
 from intervalsysid.multichannel import MultichannelResult, quantify_multichannel
 from intervalsysid.pipeline import quantify
+from intervalsysid.schemas import validate
 from intervalsysid.settings import IdentifySettings, UncertaintySettings
 
 
@@ -151,6 +152,9 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     names = sorted(p.name for p in outs[0].iterdir())
     assert {"result.json", "settings.toml", "model.mat", "families"} <= set(names)
     rec = json.loads((outs[0] / "result.json").read_text())
+    validate("result", rec)
+    for family_file in (outs[0] / "families").iterdir():
+        validate("family", json.loads(family_file.read_text()))
     assert rec["channels"]["outputs"] == ["a1", "a2", "a3"]
     assert len(rec["bound"]["value"]) == 3
     assert "discrete_calibrated" in rec["families"]

@@ -12,6 +12,7 @@ import pyuff
 from intervalsysid.data import load_data
 from intervalsysid.errors import InputError
 from intervalsysid.examples import minimast
+from intervalsysid.schemas import validate
 from intervalsysid.uff import uff_channels
 
 
@@ -110,6 +111,7 @@ def test_identify_on_a_uff_file(run_cli, tmp_path: Path) -> None:
     )
     assert r.code == 0, r.err
     rec = json.loads((out / "result.json").read_text())
+    validate("result", rec)
     assert rec["data"] == {
         "samples": 2000,
         "dt": 0.02,

@@ -219,6 +219,13 @@ def write_run(
         return _write(claimed, result, settings, benchmark, progress, jobs, executor)
 
 
+def _command(settings: RunSettings, benchmark: DemoRun | None) -> str:
+    # A demo's command names its benchmark ("demo modal"), so that settings.toml repeats it.
+    if benchmark is not None:
+        return f"demo {benchmark.benchmark.get('name', 'minimast')}"
+    return settings.command
+
+
 def _write(
     folder: OutputFolder,
     result: IdentifyResult | QuantifyResult,
@@ -230,7 +237,7 @@ def _write(
 ) -> Path:
     from .record import ARRAYS_FILE, identify_record, provenance_record, quantify_record
 
-    command = settings.command
+    command = _command(settings, benchmark)
     data_path = None if settings.data is None else settings.data.path
     extra: dict[str, Any] = {}
     if benchmark is not None:
@@ -277,7 +284,7 @@ def _write_multichannel(
     the model in MATLAB form."""
     from .record import multichannel_record
 
-    command = settings.command
+    command = _command(settings, benchmark)
     arrays: dict[str, Any] = {}
     record = multichannel_record(result, command, extra=extra, arrays=arrays)
     used = settings_used(settings, result)
