@@ -1,10 +1,11 @@
 """The ``result.json`` record: the one place that knows its layout.
 
-The layout is documented in ``docs/result-schema.md`` and versioned by the ``schema``
-field.  Conventions: complex numbers are ``[re, im]`` pairs, polynomials are coefficient
-lists in descending powers, non-finite numbers are ``null``, and nothing that changes from
-one identical run to the next (times, absolute paths, versions) appears outside the
-``provenance`` key.
+The layout is documented in ``docs/result-schema.md``, described by the JSON Schema
+``intervalsysid/schemas/result.schema.json`` (:mod:`intervalsysid.schemas`) and versioned
+by the ``schema`` field.  Conventions: complex numbers are ``[re, im]`` pairs, polynomials
+are coefficient lists in descending powers, non-finite numbers are ``null``, and nothing
+that changes from one identical run to the next (times, absolute paths, versions) appears
+outside the ``provenance`` key.
 """
 
 from __future__ import annotations

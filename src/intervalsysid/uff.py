@@ -36,10 +36,7 @@ from numpy.typing import NDArray
 from .errors import InputError
 from .files import check_input_file
 
-__all__ = ["SUFFIXES", "UFFChannel", "read_uff", "uff_channels"]
-
-SUFFIXES = (".uff", ".unv")
-"""File suffixes read as Universal File Format."""
+__all__ = ["UFFChannel", "read_uff", "uff_channels"]
 
 TIME_RESPONSE = 1
 """Function type of a time response (data-set 58, record 6, field 1)."""
