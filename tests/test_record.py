@@ -96,7 +96,8 @@ def test_a_long_record_keeps_its_per_point_arrays_beside_the_record(monkeypatch)
     inline = record.quantify_record(res, "run")
     monkeypatch.setattr(record, "ARRAY_LIMIT", 10)
     arrays: dict = {}
-    rec = record.quantify_record(res, "run", arrays=arrays)
+    extra = {"provenance": record.provenance_record(None)}  # as write_run gives it
+    rec = record.quantify_record(res, "run", extra=extra, arrays=arrays)
     real = rec["realizations"]
     assert real["stored_in"] == record.ARRAYS_FILE and "delta_p" not in real
     assert real["n_points"] == inline["realizations"]["n_points"]
@@ -108,4 +109,7 @@ def test_a_long_record_keeps_its_per_point_arrays_beside_the_record(monkeypatch)
     np.testing.assert_allclose(arrays["realizations.delta_p"], inline["realizations"]["delta_p"])
     assert real["skipped"] == inline["realizations"]["skipped"]
     assert rec["error_spectrum"]["stored_in"] == record.ARRAYS_FILE
-    json.dumps(rec, allow_nan=False)
+    from intervalsysid.schemas import validate
+
+    rec["settings_used"] = {}  # what write_run adds to the record
+    validate("result", json.loads(json.dumps(rec, allow_nan=False)))
