@@ -59,6 +59,10 @@ def test_interval_imports_nothing_from_the_identification_code():
                     "itertools",
                     "functools",
                     "warnings",
+                    # the notebook tables (_display) and python-control's recognition (interop)
+                    "html",
+                    "re",
+                    "sys",
                 }, f"{where} imports {name}"
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import InputError
 from .interval import AffineFamily, FamilyAnalysis, analyze_family
+from .interval._display import Display
 from .parallel import default_jobs, process_pool, stop_pool
 from .units import frequency_unit
 
@@ -39,7 +40,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, repr=False)
-class RunAnalysis:
+class RunAnalysis(Display):
     """The analysis of every family of a run.
 
     Attributes

@@ -34,12 +34,14 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
 from .files import check_input_file
+from .interval._display import Display, number, text_rows
 from .resources import check_memory, format_bytes
 
 __all__ = ["IOData", "load_data", "parse_specs", "write_csv"]
@@ -57,8 +59,8 @@ DT_RANGE = (1e-12, 1e12)
 """Accepted sampling period in seconds."""
 
 
-@dataclass(frozen=True)
-class IOData:
+@dataclass(frozen=True, repr=False)
+class IOData(Display):
     """A validated input/output record.
 
     Parameters
@@ -79,6 +81,23 @@ class IOData:
     InputError
         For mismatched lengths, non-finite values, ``dt <= 0``, too few samples, an input
         that is zero or constant on some channel.
+
+    Notes
+    -----
+    A python-control simulation (``control.TimeResponseData``) is read by
+    :meth:`from_control`, which takes inputs, outputs, ``dt`` and names from it.
+
+    Examples
+    --------
+    >>> d = IOData(u=[1.0, -1.0, 0.5], y=[0.0, 0.2, -0.1], dt=0.5, source="bench")
+    >>> d
+    <IOData: 3 samples x 1 input(s), 1 output(s), dt = 0.5 s, from bench>
+    >>> print(d.summary())  # doctest: +NORMALIZE_WHITESPACE
+    samples: 3 (1.5 s)
+    dt: 0.5 s
+    inputs: u
+    outputs: y
+    source: bench
     """
 
     u: NDArray[np.float64]
@@ -89,6 +108,12 @@ class IOData:
     source: str | None = None
 
     def __post_init__(self) -> None:
+        for role in ("u", "y"):
+            if type(getattr(self, role)).__name__ == "TimeResponseData":
+                raise InputError(
+                    f"{role} is a python-control TimeResponseData: read it with "
+                    "IOData.from_control(response), which takes u, y, dt and the names from it"
+                )
         u = _as_channels(self.u, "input")
         y = _as_channels(self.y, "output")
         if u.shape[0] != y.shape[0]:
@@ -162,6 +187,91 @@ class IOData:
         """Number of output channels ``q``."""
         return int(self.y.shape[1])
 
+    @classmethod
+    def from_control(
+        cls,
+        response: Any,
+        *,
+        inputs: Any = None,
+        outputs: Any = None,
+        dt: float | None = None,
+        trace: int | None = None,
+    ) -> IOData:
+        """A record from a python-control simulation (``control.TimeResponseData``).
+
+        Parameters
+        ----------
+        response : control.TimeResponseData
+            From ``control.forced_response``, ``input_output_response``, ...: ``response.time``
+            (uniform: the sampling period is its step), ``response.inputs``,
+            ``response.outputs``, and the names ``input_labels`` / ``output_labels``.
+        inputs, outputs : str, int or sequence, optional
+            Channels to keep, by name or 0-based index (default: all).
+        dt : float, optional
+            The sampling period, if you want it checked against the time vector's step.
+        trace : int, optional
+            Which trace of a multi-trace response (one trace needs none).
+
+        Raises
+        ------
+        InputError
+            Non-uniform time, no inputs in the response, an unknown channel or trace, a
+            ``dt`` that disagrees with the time vector, and everything :class:`IOData`
+            checks.
+
+        Examples
+        --------
+        >>> import control
+        >>> t = np.arange(100) * 0.02
+        >>> u = np.random.default_rng(0).standard_normal(100)
+        >>> resp = control.forced_response(control.tf([0.2], [1.0, -0.8], 0.02), t, u)
+        >>> d = IOData.from_control(resp)
+        >>> d.samples, d.dt, bool(np.array_equal(d.u[:, 0], u))
+        (100, 0.02, True)
+        """
+        from .interop import time_response_arrays
+
+        u, y, step, in_names, out_names = time_response_arrays(
+            response, inputs=inputs, outputs=outputs, trace=trace
+        )
+        if dt is not None and abs(float(dt) - step) > _UNIFORM_TOLERANCE * step:
+            raise InputError(
+                f"dt = {dt!r} disagrees with the response's time step {step!r}: drop dt or "
+                "simulate on that sampling period"
+            )
+        label = getattr(response, "sysname", None)
+        return cls(
+            u=u,
+            y=y,
+            dt=step if dt is None else float(dt),
+            input_names=in_names,
+            output_names=out_names,
+            source="python-control response" + (f" of {label}" if label else ""),
+        )
+
+    # ------------------------------------------------------------------ display
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [
+            ("samples", f"{self.samples} ({number(self.samples * self.dt)} s)"),
+            ("dt", f"{number(self.dt, 6)} s"),
+            ("inputs", _listed(self.input_names)),
+            ("outputs", _listed(self.output_names)),
+        ]
+        if self.source:
+            rows.append(("source", self.source))
+        return rows
+
+    def summary(self) -> str:
+        """A few lines: the length, the sampling period, the channels and the source."""
+        return text_rows(self._display_rows())
+
+    def __repr__(self) -> str:
+        where = f", from {self.source}" if self.source else ""
+        return (
+            f"<IOData: {self.samples} samples x {self.inputs} input(s), {self.outputs} "
+            f"output(s), dt = {number(self.dt, 6)} s{where}>"
+        )
+
     def segment(self, start: int, stop: int) -> IOData:
         """The samples ``start:stop`` as a new record (e.g. for cross-validation)."""
         return IOData(
@@ -172,6 +282,11 @@ class IOData:
             output_names=self.output_names,
             source=self.source,
         )
+
+
+def _listed(names: Sequence[str], most: int = 8) -> str:
+    shown = ", ".join(names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
 
 
 def _check_samples(n: int) -> None:
@@ -227,7 +342,7 @@ def parse_specs(specs: str | Sequence[str] | None) -> list[str]:
 
 
 def load_data(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | Any,
     inputs: str | Sequence[str] | None = None,
     outputs: str | Sequence[str] | None = None,
     dt: float | None = None,
@@ -237,9 +352,10 @@ def load_data(
 
     Parameters
     ----------
-    path : path-like
+    path : path-like or control.TimeResponseData
         The file. The format follows the suffix (``.csv``/``.txt``/``.tsv``, ``.npz``,
-        ``.mat``).
+        ``.mat``).  A python-control simulation is read by :meth:`IOData.from_control`
+        (``inputs``/``outputs`` then name its signals, default all of them).
     inputs, outputs : str or sequence of str, optional
         Channel specs (see the module docstring). Default ``u`` and ``y``.
     dt : float, optional
@@ -268,6 +384,18 @@ def load_data(
     >>> d.samples, d.dt, d.input_names
     (3, 0.1, ('u',))
     """
+    if type(path).__name__ == "TimeResponseData":
+        if time is not None:
+            raise InputError(
+                "time= names a column of a file; a python-control response carries its own "
+                "time vector: drop time="
+            )
+        return IOData.from_control(
+            path,
+            inputs=parse_specs(inputs) or None,
+            outputs=parse_specs(outputs) or None,
+            dt=dt,
+        )
     p = check_input_file(path, "data file")
     in_specs = parse_specs(inputs) or ["u"]
     out_specs = parse_specs(outputs) or ["y"]

@@ -35,12 +35,20 @@ from .families.matrix import (
     matrix_structure3_modes,
 )
 from .identify.bootstrap import bootstrap_nominal
+from .interval._display import Display
 from .interval.mimo import MIMOFamily
 from .realize.matrix import matrix_realization_problem, realize_matrix_points
 from .selection import Selection, choose_frequencies, default_level
 from .settings import IdentifySettings, UncertaintySettings
 from .spectrum import ErrorSpectrum, MatrixErrorSpectrum, matrix_error_spectrum
-from .stages import StageTimer, bootstrap_stage, identify, reporting
+from .stages import (
+    GIVEN_NOMINAL_BOOTSTRAP,
+    StageTimer,
+    bootstrap_stage,
+    given_nominal,
+    identify,
+    reporting,
+)
 from .units import frequency_unit
 
 __all__ = [
@@ -104,7 +112,7 @@ def scalar_spectrum(spectrum: MatrixErrorSpectrum) -> ErrorSpectrum:
 
 
 @dataclass(frozen=True, repr=False)
-class MatrixPointRealizations:
+class MatrixPointRealizations(Display):
     """The realised ``q x r`` models, one row per kept point (Eq. 12-19 generalised)."""
 
     indices: NDArray[np.int64]
@@ -133,7 +141,7 @@ class MatrixPointRealizations:
 
 
 @dataclass(frozen=True, repr=False)
-class MultichannelResult:
+class MultichannelResult(Display):
     """What :func:`quantify_multichannel` found, stage by stage."""
 
     identified: Any  # pipeline.IdentifyResult
@@ -285,12 +293,14 @@ def _calibrated_families(
 
 def quantify_multichannel(
     data: IOData | Sequence[IOData],
-    ident: IdentifySettings,
+    ident: IdentifySettings | None = None,
     unc: UncertaintySettings | None = None,
     timer: Any = None,
     analyze: bool = True,
     progress: Any = None,
     executor: Executor | None = None,
+    *,
+    nominal: Any = None,
 ) -> MultichannelResult:
     """The interval model of a ``q x r`` record (or of several records, one per experiment).
 
@@ -303,6 +313,9 @@ def quantify_multichannel(
         only); the few OKID rows whose lags cross from one record into the next are a
         small error of that concatenation.  The bootstrap redraws the same concatenated record.
     ident, unc : settings as for :func:`~intervalsysid.pipeline.quantify`
+    nominal : NominalModel or control.StateSpace, optional
+        Quantify around this model instead of identifying one (as for
+        :func:`~intervalsysid.pipeline.quantify`; its channels are the records').
     analyze : bool
         Analyse every family (per-channel envelopes, singular-value bound, root clusters).
 
@@ -329,8 +342,22 @@ def quantify_multichannel(
     stage = reporting(timer, progress)
     first = records[0]
     with stage("identification"):
-        identified = identify(concatenated_records(records), ident, timer)
+        joined = concatenated_records(records)
+        if nominal is None:
+            if ident is None:
+                raise InputError(
+                    "quantify needs identification settings (IdentifySettings(order=...)) or "
+                    "a given nominal model (nominal=...)"
+                )
+            identified = identify(joined, ident, timer)
+        else:
+            identified = given_nominal(joined, nominal, ident, timer)
     nominal = identified.nominal
+    bootstrap = unc.bootstrap
+    if bootstrap and nominal.origin != "OKID/ERA":
+        bootstrap = 0
+        note = GIVEN_NOMINAL_BOOTSTRAP.format(origin=nominal.origin)
+        identified = replace(identified, warnings=[*identified.warnings, note])
     q, r = first.outputs, first.inputs
     with stage("error spectrum", "model-error spectrum (q x r)"):
         spectrum = matrix_error_spectrum(
@@ -425,11 +452,11 @@ def quantify_multichannel(
     # The structure families' analyses go first into the pool that the bootstrap then
     # shares, so that both cores stay busy to the end (at 28 x 2 the six analyses take half
     # as long as the bootstrap).
-    shared = analyses_on_a_shared_pool(executor, unc.jobs, analyze, bootstrap=bool(unc.bootstrap))
+    shared = analyses_on_a_shared_pool(executor, unc.jobs, analyze, bootstrap=bool(bootstrap))
     with shared as (pool, analyses):
         for name, fam in fams.items() if analyses is not None else ():
             analyses.submit(name, fam)
-        if unc.bootstrap:
+        if bootstrap:
             with timer.stage(bootstrap_stage(unc)):
                 draws, calibrated, calibration = _calibrated_families(
                     identified, unc, p0, ps0, num_s0.shape, cd, cn, names, progress, pool

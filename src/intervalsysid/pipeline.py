@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import warnings
 from concurrent.futures import Executor
+from dataclasses import replace
+from typing import Any
 
 from . import analysis as _analysis
 from ._deprecated import aliases
@@ -39,9 +41,11 @@ from .settings import (
 )
 from .spectrum import error_spectrum
 from .stages import (
+    GIVEN_NOMINAL_BOOTSTRAP,
     Progress,
     StageTimer,
     bootstrap_stage,
+    given_nominal,
     identify,
     nominal_warnings,
     reporting,
@@ -75,13 +79,14 @@ __all__ = [
 
 def quantify(
     data: IOData,
-    ident: IdentifySettings,
+    ident: IdentifySettings | None = None,
     unc: UncertaintySettings | None = None,
     timer: StageTimer | None = None,
     analyze: bool = True,
     progress: Progress | None = None,
     executor: Executor | None = None,
     *,
+    nominal: Any = None,
     analyse: bool | None = None,
 ) -> QuantifyResult:
     """The paper's algorithm end to end: nominal model, error spectrum, families, analysis.
@@ -92,7 +97,8 @@ def quantify(
         One input and one output (the paper's setting); a record with several is handed to
         :func:`~intervalsysid.multichannel.quantify_multichannel`, which returns a
         :class:`~intervalsysid.multichannel.MultichannelResult`.
-    ident : IdentifySettings
+    ident : IdentifySettings, optional
+        How to identify the nominal model; optional with ``nominal``.
     unc : UncertaintySettings, optional
     timer : StageTimer, optional
     analyze : bool
@@ -105,6 +111,16 @@ def quantify(
     executor : concurrent.futures.Executor, optional
         Where to run the bootstrap's redraws (default: a process pool of ``unc.jobs``
         workers); the result does not depend on it.
+    nominal : NominalModel, control.StateSpace or control.TransferFunction, optional
+        Quantify around this model instead of identifying one
+        (:func:`~intervalsysid.stages.given_nominal`): the error spectrum, the chosen
+        frequencies, the realisations and the families build on it.  A python-control model
+        must be discrete with the record's ``dt``
+        (:meth:`~intervalsysid.identify.nominal.NominalModel.from_control`); a
+        :class:`~intervalsysid.identify.nominal.NominalModel` from
+        :func:`~intervalsysid.identify.nominal.identify_nominal` gives exactly the numbers
+        of the run that identifies it.  The calibrated families need OKID/ERA's bootstrap:
+        around a python-control model they are left out, with a warning.
 
     Returns
     -------
@@ -125,6 +141,10 @@ def quantify(
      'discrete_calibrated', 'discrete_structure1', 'discrete_structure2']
     >>> res.realizations.n_points, res.analysis["discrete_structure2"].stability.robustly_stable
     (75, True)
+    >>> given = quantify(res.data, unc=UncertaintySettings(bound=5e-8, bootstrap=0),
+    ...                  nominal=res.nominal.to_statespace(), analyze=False)
+    >>> given.nominal.origin, given.realizations.n_points
+    ('python-control', 75)
     """
     if analyse is not None:
         warnings.warn(
@@ -136,19 +156,40 @@ def quantify(
         analyze = analyse
     unc = unc or UncertaintySettings()
     timer = timer or StageTimer()
+    if ident is None and nominal is None:
+        raise InputError(
+            "quantify needs identification settings (IdentifySettings(order=...)) or a given "
+            "nominal model (nominal=...)"
+        )
     check_run_memory(data.samples)
     if data.inputs != 1 or data.outputs != 1:
         from .multichannel import quantify_multichannel
 
         return quantify_multichannel(  # type: ignore[return-value]
-            data, ident, unc, timer=timer, analyze=analyze, progress=progress, executor=executor
+            data,
+            ident,
+            unc,
+            timer=timer,
+            analyze=analyze,
+            progress=progress,
+            executor=executor,
+            nominal=nominal,
         )
     if unc.calibration not in ("double", "loo"):
         raise InputError(f"unknown calibration '{unc.calibration}': use 'double' or 'loo'")
     stage = reporting(timer, progress)
     with stage("identification"):
-        identified = identify(data, ident, timer)
+        if nominal is None:
+            assert ident is not None
+            identified = identify(data, ident, timer)
+        else:
+            identified = given_nominal(data, nominal, ident, timer)
     nominal = identified.nominal
+    bootstrap = unc.bootstrap
+    if bootstrap and nominal.origin != "OKID/ERA":
+        bootstrap = 0
+        note = GIVEN_NOMINAL_BOOTSTRAP.format(origin=nominal.origin)
+        identified = replace(identified, warnings=[*identified.warnings, note])
     with stage("error spectrum", "model-error spectrum"):
         spectrum = error_spectrum(
             data,
@@ -178,7 +219,7 @@ def quantify(
         for name, fam in structures.families.items() if jobs is not None else ():
             jobs.submit(name, fam)
         calibrated = None
-        if unc.bootstrap:
+        if bootstrap:
             with timer.stage(bootstrap_stage(unc)):
                 calibrated = calibrate(data, nominal, structures, unc, pool, progress)
             for name, fam in calibrated.families.items() if jobs is not None else ():

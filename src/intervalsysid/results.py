@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .interval._display import Display, number
+
 if TYPE_CHECKING:
     from .analysis import RunAnalysis
     from .data import IOData
@@ -30,8 +32,13 @@ if TYPE_CHECKING:
 __all__ = ["IdentifyResult", "QuantifyResult"]
 
 
+def _fits(names: tuple[str, ...], values: np.ndarray) -> str:
+    shown = [f"{name} {f:.2f} %" for name, f in zip(names, values, strict=True)]
+    return ", ".join(shown[:6]) + (f" and {len(shown) - 6} more" if len(shown) > 6 else "")
+
+
 @dataclass(frozen=True, repr=False)
-class IdentifyResult:
+class IdentifyResult(Display):
     """The nominal model of a record and what a user checks first."""
 
     data: IOData
@@ -60,9 +67,23 @@ class IdentifyResult:
     def __repr__(self) -> str:
         return f"<IdentifyResult: {self.nominal.summary().splitlines()[0]}>"
 
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [
+            ("data", repr(self.data).strip("<>").partition(": ")[2]),
+            ("nominal model", self.nominal.summary().splitlines()[0]),
+            ("origin", self.nominal.origin),
+            ("simulation fit", _fits(self.data.output_names, self.fit_percent)),
+        ]
+        if self.cross_validated_fit is not None:
+            rows.append(
+                ("cross-validated fit", _fits(self.data.output_names, self.cross_validated_fit))
+            )
+        rows += [("warning", w) for w in self.warnings]
+        return rows
+
 
 @dataclass(frozen=True, repr=False)
-class QuantifyResult:
+class QuantifyResult(Display):
     """Everything a run computes, stage by stage.
 
     Attributes
@@ -179,6 +200,28 @@ class QuantifyResult:
         lines = [st.summary() for st in stages if st is not None]
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [
+            ("data", repr(self.data).strip("<>").partition(": ")[2]),
+            ("nominal model", self.nominal.summary().splitlines()[0]),
+            ("origin", self.nominal.origin),
+            ("simulation fit", _fits(self.data.output_names, self.identified.fit_percent)),
+            ("spectrum", self.spectrum.summary().splitlines()[0]),
+            ("chosen frequencies", f"{self.selection.n_points} points"),
+            ("realisations", self.realizations.summary().splitlines()[0]),
+        ]
+        for name in self.families:
+            an = self.analysis.get(name)
+            if an is None:
+                why = self.analysis_skipped.get(name)
+                rows.append((name, "not analysed" + (f": {why}" if why else "")))
+            else:
+                st = an.stability
+                rows.append((name, f"{st.verdict} (margin {number(st.margin)})"))
+        rows.append(("nonparametric bound", self.nonparametric.summary().splitlines()[0]))
+        rows += [("warning", w) for w in self.warnings]
+        return rows
 
     def __repr__(self) -> str:
         verdicts = ""

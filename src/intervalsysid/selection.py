@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from .errors import InputError
 from .identify.era import Mode
+from .interval._display import Display
 from .spectrum import ErrorSpectrum
 from .units import frequency_unit
 
@@ -55,7 +56,7 @@ class FrequencyRange:
 
 
 @dataclass(frozen=True, repr=False)
-class Selection:
+class Selection(Display):
     """The chosen frequency points ``z_{i_gamma}``, ascending, and how they were chosen.
 
     Attributes

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -51,6 +52,7 @@ from scipy import signal
 from .data import IOData
 from .errors import InputError
 from .identify.nominal import NominalModel
+from .interval._display import Display, number
 from .simulate import simulate
 from .units import frequency_unit
 
@@ -121,8 +123,24 @@ def excited_band(power: ArrayLike, floor: float = DEFAULT_BAND_FLOOR) -> NDArray
     return np.all(inside, axis=1)
 
 
+def _to_frd(spectrum: Any, which: str, valid_only: bool, **names: Any) -> Any:
+    """One of ``g0``, ``g_e``, ``g_hat`` as a ``control.FrequencyResponseData``."""
+    from .interval.interop import frequency_response_data
+
+    if which not in ("g0", "g_e", "g_hat"):
+        raise InputError(f"which = {which!r} is not a spectrum: use 'g_hat', 'g0' or 'g_e'")
+    keep = spectrum.valid if valid_only else np.ones(spectrum.valid.shape, dtype=bool)
+    return frequency_response_data(
+        getattr(spectrum, which)[keep],
+        spectrum.frequency_hz[keep],
+        spectrum.dt,
+        name=which,
+        **names,
+    )
+
+
 @dataclass(frozen=True, repr=False)
-class ErrorSpectrum:
+class ErrorSpectrum(Display):
     """The estimated spectra on a frequency grid (SISO).
 
     Attributes
@@ -218,6 +236,52 @@ class ErrorSpectrum:
 
     def __repr__(self) -> str:
         return f"<ErrorSpectrum: {self.summary().splitlines()[0]}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        ge = np.abs(self.g_e[self.valid])
+        return [
+            ("estimator", self.estimator),
+            (
+                "grid",
+                f"{self.frequency_hz.size} frequencies to {number(self.nyquist_hz)} Hz, "
+                f"resolution {number(self.resolution_hz, 3)} Hz",
+            ),
+            ("median |g_e|", number(float(np.median(ge)) if ge.size else float("nan"), 3)),
+            ("flagged", f"{self.flagged.size} frequencies (no input energy or out of band)"),
+        ]
+
+    @property
+    def omega(self) -> NDArray[np.float64]:
+        """The grid in rad/s, ``2 pi frequency_hz`` (python-control's unit)."""
+        return 2 * np.pi * self.frequency_hz
+
+    def to_frd(self, which: str = "g_hat", valid_only: bool = True) -> Any:
+        """A spectrum as a ``control.FrequencyResponseData`` (omega in rad/s).
+
+        Parameters
+        ----------
+        which : {"g_hat", "g0", "g_e"}
+            The estimated spectrum ``ghat = g0 + g_e`` (Eq. 10), the nominal model's
+            response ``g0`` or the model-error spectrum ``g_e``.
+        valid_only : bool
+            Keep only the frequencies where ``g_e`` was estimated (``valid``): elsewhere
+            ``g_e`` is stored as 0 and ``g_hat`` would be ``g0`` (not a measurement).  False
+            keeps the whole DFT grid.
+
+        Returns
+        -------
+        control.FrequencyResponseData
+            Discrete with the record's ``dt``; ``omega = 2 pi frequency_hz`` (rad/s).
+
+        Examples
+        --------
+        >>> from intervalsysid.examples.demo import example_run
+        >>> spec = example_run().spectrum
+        >>> frd = spec.to_frd("g_hat")
+        >>> frd.dt, bool(np.allclose(frd.omega, spec.omega[spec.valid]))
+        (0.02, True)
+        """
+        return _to_frd(self, which, valid_only)
 
 
 def error_spectrum(
@@ -332,7 +396,7 @@ def error_spectrum(
 
 
 @dataclass(frozen=True, repr=False)
-class MatrixErrorSpectrum:
+class MatrixErrorSpectrum(Display):
     """The estimated spectra of a ``q x r`` system on a frequency grid.
 
     Attributes
@@ -465,6 +529,47 @@ class MatrixErrorSpectrum:
 
     def __repr__(self) -> str:
         return f"<MatrixErrorSpectrum: {self.summary().splitlines()[0]}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        q, r = self.shape
+        ge = np.abs(self.g_e[self.valid])
+        return [
+            ("estimator", f"{self.estimator}, {self.records} record(s)"),
+            ("channels", f"{q} output(s) x {r} input(s)"),
+            ("outputs", ", ".join(self.output_names)),
+            ("inputs", ", ".join(self.input_names)),
+            (
+                "grid",
+                f"{self.frequency_hz.size} frequencies to {number(self.nyquist_hz)} Hz, "
+                f"resolution {number(self.resolution_hz, 3)} Hz",
+            ),
+            ("median |g_e|", number(float(np.median(ge)) if ge.size else float("nan"), 3)),
+            (
+                "flagged",
+                f"{self.flagged.size} frequencies "
+                f"({int(np.count_nonzero(self.ill_conditioned))} ill-conditioned)",
+            ),
+        ]
+
+    @property
+    def omega(self) -> NDArray[np.float64]:
+        """The grid in rad/s, ``2 pi frequency_hz`` (python-control's unit)."""
+        return 2 * np.pi * self.frequency_hz
+
+    def to_frd(self, which: str = "g_hat", valid_only: bool = True) -> Any:
+        """A ``q x r`` spectrum as a ``control.FrequencyResponseData`` (omega in rad/s).
+
+        As :meth:`ErrorSpectrum.to_frd`; the FRD's signals are named after the record's
+        channels.
+
+        Examples
+        --------
+        >>> from intervalsysid.examples.demo import example_mimo_run
+        >>> frd = example_mimo_run().spectrum.to_frd("g0")
+        >>> frd.noutputs, frd.ninputs, frd.input_labels
+        (6, 2, ['f1', 'f2'])
+        """
+        return _to_frd(self, which, valid_only, inputs=self.input_names, outputs=self.output_names)
 
 
 def _as_records(records: IOData | Sequence[IOData]) -> list[IOData]:

@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,7 @@ __all__ = [
     "Progress",
     "StageTimer",
     "bootstrap_stage",
+    "given_nominal",
     "identify",
     "nominal_warnings",
     "reporting",
@@ -104,6 +106,80 @@ def identify(
         warnings=warnings,
         cross_validated_fit=cv,
     )
+
+
+def given_nominal(
+    data: IOData,
+    nominal: Any,
+    settings: IdentifySettings | None = None,
+    timer: StageTimer | None = None,
+) -> IdentifyResult:
+    """The identification stage for a nominal model given, not identified: its fit, warnings.
+
+    ``nominal`` is a :class:`~intervalsysid.identify.nominal.NominalModel` (e.g. from
+    :func:`~intervalsysid.identify.nominal.identify_nominal` with settings of your own) or a
+    python-control ``StateSpace`` / ``TransferFunction``, converted by
+    :meth:`~intervalsysid.identify.nominal.NominalModel.from_control`.  There is no
+    cross-validated fit (nothing was identified on a part of the record).  ``settings``, if
+    given, must name the model's order; by default they are its order and numerator degree.
+
+    Raises
+    ------
+    InputError
+        A model of other channels or another sampling period than the record, or settings
+        of another order or numerator degree.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples import minimast
+    >>> data = minimast.generate(seed=0).data
+    >>> model = identify_nominal(data, 6, num_degree=5)
+    >>> res = given_nominal(data, model.to_statespace())
+    >>> res.nominal.origin, res.settings.order, bool(res.fit_percent[0] > 90)
+    ('python-control', 6, True)
+    """
+    timer = timer or StageTimer()
+    with timer.stage("nominal model (given)"):
+        if not isinstance(nominal, NominalModel):
+            nominal = NominalModel.from_control(nominal, data)
+        _check_given(nominal, data)
+    if settings is None:
+        settings = IdentifySettings(order=nominal.order, num_degree=nominal.num_degree)
+    elif settings.order != nominal.order or settings.num_degree not in (None, nominal.num_degree):
+        raise InputError(
+            f"the settings ask for order {settings.order} (numerator degree "
+            f"{settings.num_degree}) but the given nominal model has order {nominal.order} "
+            f"(numerator degree {nominal.num_degree}): drop the settings or match them"
+        )
+    with timer.stage("simulation fit"):
+        fit = fit_percent(nominal, data)
+    warnings = nominal_warnings(nominal) + fit_warnings(data.output_names, fit, None)
+    return IdentifyResult(
+        data=data, settings=settings, nominal=nominal, fit_percent=fit, warnings=warnings
+    )
+
+
+def _check_given(nominal: NominalModel, data: IOData) -> None:
+    q, r = nominal.num.shape[:2]
+    if (q, r) != (data.outputs, data.inputs):
+        raise InputError(
+            f"the nominal model has {q} output(s) x {r} input(s) but the record "
+            f"{data.outputs} x {data.inputs}: give a model of the record's channels"
+        )
+    if abs(nominal.dt - data.dt) > 1e-9 * data.dt:
+        raise InputError(
+            f"the nominal model's dt = {nominal.dt:g} s differs from the record's dt = "
+            f"{data.dt:g} s: give a model of this record"
+        )
+
+
+GIVEN_NOMINAL_BOOTSTRAP = (
+    "no calibrated families: the bootstrap re-identifies every redraw by OKID/ERA, and the "
+    "given {origin} model was not identified that way (its spread would not be its "
+    "estimator's); to keep them, give a NominalModel from identify_nominal, or set "
+    "bootstrap to 0 to silence this"
+)
+"""The note of a run around a given model that is not OKID/ERA's: calibration skipped."""
 
 
 HOLDOUT_FRACTION = 0.7

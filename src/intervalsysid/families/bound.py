@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from ..errors import InputError
+from ..interval._display import Display
 from ..selection import Selection
 from ..spectrum import ErrorSpectrum
 from .continuous import continuous_parameters
@@ -52,7 +53,7 @@ _RADIUS = 0.995
 
 
 @dataclass(frozen=True, repr=False)
-class NonparametricBound:
+class NonparametricBound(Display):
     """A bound ``|Delta G(f)|`` and how well it covers ``|g_e|`` where it must.
 
     Attributes

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..interval._display import Display
 from ..interval.family import AffineFamily
 from .continuous import bilinear_deltas, frequency_scales
 from .structures import (
@@ -34,7 +35,7 @@ __all__ = ["StructureFamilies", "build_families"]
 
 
 @dataclass(frozen=True, repr=False)
-class StructureFamilies:
+class StructureFamilies(Display):
     """The paper's interval models of one run.
 
     Attributes

@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from ..identify.bootstrap import BootstrapDraws, bootstrap_nominal
+from ..interval._display import Display
 from ..interval.family import AffineFamily, AffinePolynomial
 from ..settings import UncertaintySettings
 from .calibrated_modes import calibrated_modes
@@ -457,7 +458,7 @@ def calibrated_family(
 
 
 @dataclass(frozen=True, repr=False)
-class CalibratedFamilies:
+class CalibratedFamilies(Display):
     """The calibration stage: discrete and continuous calibrated families and their draws.
 
     Attributes

@@ -30,6 +30,7 @@ from threadpoolctl import threadpool_limits
 
 from ..data import IOData
 from ..errors import InputError
+from ..interval._display import Display
 from ..parallel import chunks, default_jobs, process_pool, stop_pool, worker_state
 from .nominal import NominalModel, identify_nominal, response_with_initial_state
 
@@ -137,7 +138,7 @@ def _surrogate_channels(
 
 
 @dataclass(frozen=True, repr=False)
-class BootstrapDraws:
+class BootstrapDraws(Display):
     """The re-identified parameter vectors and what happened to every redraw.
 
     Attributes

@@ -11,13 +11,14 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..data import IOData
 from ..errors import InputError
+from ..interval._display import Display, number
 from ..simulate import free_response, simulate
 from ..transfer import params_from_tf, ss_to_tf
-from .era import MAX_HANKEL_SIZE, Mode, default_hankel_shape, era, modal_table
+from .era import MAX_HANKEL_SIZE, ERAResult, Mode, default_hankel_shape, era, modal_table
 from .okid import OKIDResult, default_observer_order, okid, system_markov
 from .outputerror import output_error_input_matrices
 
@@ -45,8 +46,11 @@ _FEEDTHROUGH_SIGNIFICANCE = 3.0
 
 
 @dataclass(frozen=True, repr=False)
-class NominalModel:
+class NominalModel(Display):
     """An identified discrete-time model with its transfer function and modal table.
+
+    :func:`identify_nominal` identifies one (OKID/ERA); :meth:`from_control` takes a
+    python-control model instead, for the rest of the method to quantify around.
 
     Attributes
     ----------
@@ -76,6 +80,10 @@ class NominalModel:
         (:func:`~intervalsysid.identify.refine.refine_output_error`) ``{"method": "oe",
         "cost_initial", "cost", "iterations", "converged"}``; ``A, B, C, D`` are then in real
         modal form.
+    origin : str
+        ``"OKID/ERA"`` (identified) or ``"python-control"`` (:meth:`from_control`: then
+        ``okid`` is None, and ``observer_order`` and the Hankel shape are the defaults for
+        the record, used for the modal table only).
     """
 
     A: NDArray[np.float64]
@@ -94,6 +102,116 @@ class NominalModel:
     okid: OKIDResult | None = None
     input_matrices: str = "era"
     refinement: dict[str, Any] = field(default_factory=dict)
+    origin: str = "OKID/ERA"
+
+    @classmethod
+    def from_control(
+        cls, system: Any, data: IOData, *, num_degree: int | None = None
+    ) -> NominalModel:
+        """A python-control model as the nominal model of ``data``, to quantify around.
+
+        The later stages (error spectrum, chosen frequencies, realisations, families) take it
+        as they take an identified model: ``quantify(data, nominal=system)`` does this
+        conversion.  The modal table (frequencies, damping, MSV) and the Hankel singular
+        values are the model's own, from its Hankel matrix with the default shape for the
+        record (EMAC is then 1 for every mode: it measures an identification, and there was
+        none).
+
+        Parameters
+        ----------
+        system : control.StateSpace or control.TransferFunction
+            Discrete, with the record's sampling period (``dt=True`` is taken as it), and as
+            many inputs and outputs as the record.  A state space keeps its matrices, and its
+            transfer function is computed as :func:`identify_nominal` computes an identified
+            one's (so a :meth:`to_statespace` round trip gives the same numbers); a transfer
+            function (one input, one output) keeps its coefficients (made monic) and gets the
+            matrices of its controllable canonical form.
+        data : IOData
+            The record the model is the nominal of.
+        num_degree : int, optional
+            ``m`` (biproper) or ``m - 1`` (strictly proper); default ``m - 1`` when ``D = 0``.
+
+        Raises
+        ------
+        InputError
+            A continuous model or another sampling period (discretise it first), channels
+            that differ from the record's, an order out of range, ``num_degree = m - 1``
+            with ``D != 0``.
+
+        Examples
+        --------
+        >>> from intervalsysid.examples import minimast
+        >>> rec = minimast.generate(seed=0, process_noise_std=0, measurement_noise_std=0)
+        >>> model = identify_nominal(rec.data, 6, num_degree=5)
+        >>> again = NominalModel.from_control(model.to_statespace(), rec.data)
+        >>> again.origin, bool(np.array_equal(again.parameters(), model.parameters()))
+        ('python-control', True)
+        """
+        from ..interop import state_space_arrays
+
+        A, B, C, D, tf = state_space_arrays(system, data.dt)
+        m, r, q = A.shape[0], B.shape[1], C.shape[0]
+        if (q, r) != (data.outputs, data.inputs):
+            raise InputError(
+                f"the nominal model has {q} output(s) x {r} input(s) but the record "
+                f"{data.outputs} x {data.inputs}: give a model of the record's channels"
+            )
+        if not 1 <= m <= MAX_ORDER:
+            raise InputError(
+                f"the nominal model has {m} states: give a model of order 1 to {MAX_ORDER}"
+            )
+        if num_degree is not None and num_degree not in (m, m - 1):
+            raise InputError(
+                f"numerator degree {num_degree} must be the order {m} (biproper) or {m - 1} "
+                "(strictly proper)"
+            )
+        feedthrough = bool(np.any(D != 0))
+        strictly = (not feedthrough) if num_degree is None else num_degree == m - 1
+        if strictly and feedthrough:
+            raise InputError(
+                f"num_degree {m - 1} makes the model strictly proper but its D is not zero: "
+                f"give num_degree {m} (or a model with D = 0)"
+            )
+        if tf is None:
+            num, den = ss_to_tf(A, B, C, D, strictly_proper=strictly)
+        else:
+            num1, den = tf
+            full = np.concatenate([np.zeros(m + 1 - num1.size), num1])
+            num = (full[1:] if strictly else full)[None, None, :]
+        p = default_observer_order(m, q, data.samples, r)
+        rows, cols = default_hankel_shape(m, q, r, p)
+        # The model's own Hankel factors: observability [C; CA; ...], controllability [B AB ...].
+        obs = np.vstack([C @ np.linalg.matrix_power(A, k) for k in range(rows)])
+        ctr = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(cols)])
+        own = ERAResult(
+            A=A,
+            B=B,
+            C=C,
+            D=D,
+            hankel_singular_values=np.linalg.svd(obs @ ctr, compute_uv=False),
+            rows=rows,
+            cols=cols,
+            observability=obs,
+            controllability=ctr,
+        )
+        return cls(
+            A=A,
+            B=B,
+            C=C,
+            D=D,
+            num=num,
+            den=den,
+            dt=data.dt,
+            hankel_singular_values=own.hankel_singular_values,
+            modes=modal_table(own, data.dt),
+            observer_order=p,
+            hankel_rows=rows,
+            hankel_cols=cols,
+            feedthrough={"estimated": not strictly, "rule": "given", "D": D, "D_std": None},
+            okid=None,
+            input_matrices="given",
+            origin="python-control",
+        )
 
     @property
     def order(self) -> int:
@@ -133,7 +251,9 @@ class NominalModel:
             f"order {self.order}, numerator degree {self.num_degree}, {r} input(s) x {q} "
             f"output(s), dt = {self.dt:g} s, {'stable' if self.stable else 'UNSTABLE'}",
             f"OKID observer order {self.observer_order}, ERA Hankel {self.hankel_rows} x "
-            f"{self.hankel_cols} blocks",
+            f"{self.hankel_cols} blocks"
+            if self.origin == "OKID/ERA"
+            else f"given as a {self.origin} model (not identified here)",
         ]
         for k, md in enumerate(self.modes, 1):
             lines.append(
@@ -145,9 +265,42 @@ class NominalModel:
     def __repr__(self) -> str:
         return f"<NominalModel: {self.summary().splitlines()[0]}>"
 
-    def frequency_response(self, frequency_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
-        """``g(exp(j 2 pi f dt), p0)``, shape ``(len(f), q, r)``."""
-        z = np.exp(2j * np.pi * np.asarray(frequency_hz, dtype=float) * self.dt)
+    def _display_rows(self) -> list[tuple[str, str]]:
+        q, r = self.num.shape[:2]
+        rows = [
+            ("order", f"{self.order} (numerator degree {self.num_degree})"),
+            ("channels", f"{r} input(s) x {q} output(s)"),
+            ("dt", f"{self.dt:g} s"),
+            ("stable", "yes" if self.stable else "NO"),
+            ("origin", self.origin),
+        ]
+        if self.origin == "OKID/ERA":
+            rows.append(
+                (
+                    "OKID / ERA",
+                    f"observer order {self.observer_order}, Hankel {self.hankel_rows} x "
+                    f"{self.hankel_cols} blocks",
+                )
+            )
+        for k, md in enumerate(self.modes, 1):
+            rows.append(
+                (
+                    f"mode {k}",
+                    f"{number(md.frequency_hz)} Hz, damping {number(100 * md.damping_ratio)} %",
+                )
+            )
+        return rows
+
+    def frequency_response(
+        self, frequency_hz: ArrayLike | None = None, *, omega: ArrayLike | None = None
+    ) -> NDArray[np.complex128]:
+        """``g(exp(j 2 pi f dt), p0)``, shape ``(len(f), q, r)``; the grid in Hz or rad/s."""
+        from ..interval.interop import frequency_hz_of
+
+        f = frequency_hz_of(frequency_hz, omega, "frequency_response")
+        if f is None:
+            raise InputError("frequency_response needs frequency_hz (Hz) or omega (rad/s)")
+        z = np.exp(2j * np.pi * f * self.dt)
         return _freqresp(self.num, self.den, z)
 
     def to_statespace(self) -> Any:

@@ -33,9 +33,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import (
+    Display,
+    frequency_factor,
+    given_axes,
+    number,
+    text_rows,
+)
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled, scaled_roots
 from intervalsysid.interval.family import AffineFamily
+from intervalsysid.interval.interop import frequency_hz_of, frequency_response_data
 from intervalsysid.interval.poles import continuous_pole
 from intervalsysid.interval.valueset import value_set
 from intervalsysid.jsonutil import float_list
@@ -49,13 +57,18 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
-class Envelope:
+@dataclass(frozen=True, eq=False, repr=False)
+class Envelope(Display):
     """Envelopes of ``|G|`` and ``arg G`` on a frequency grid (arrays of length ``F``).
+
+    An envelope is not one response: at each frequency its bounds are attained by
+    different members.  :meth:`to_frd` exports the box-centre member's response, or the
+    upper or the lower magnitude as a curve, as a ``control.FrequencyResponseData``.
 
     Attributes
     ----------
     frequency_hz : ndarray
+        The grid in Hz (:attr:`omega`: in rad/s).
     magnitude_lower, magnitude_upper : ndarray
         ``magnitude_upper`` is ``inf`` where ``unbounded``.
     phase_lower_deg, phase_upper_deg : ndarray
@@ -113,6 +126,98 @@ class Envelope:
         """Frequencies where the upper envelope is unbounded."""
         return self.frequency_hz[self.unbounded]
 
+    @property
+    def omega(self) -> NDArray[np.float64]:
+        """The grid in rad/s, ``2 pi frequency_hz`` (python-control's unit)."""
+        return 2 * np.pi * self.frequency_hz
+
+    # ------------------------------------------------------------------ display
+    def _display_rows(self) -> list[tuple[str, str]]:
+        f = self.frequency_hz
+        up = np.where(self.unbounded, np.nan, self.magnitude_upper)
+        finite = np.isfinite(up)
+        rows = [
+            ("family", self.family.summary()),
+            ("grid", f"{f.size} frequencies, {number(f.min())} to {number(f.max())} Hz"),
+            (
+                "|G|",
+                f"{number(float(np.min(self.magnitude_lower)))} to "
+                + (number(float(np.max(up[finite]))) if finite.any() else "unbounded"),
+            ),
+        ]
+        if finite.any():
+            k = int(np.argmax(np.where(finite, up, -np.inf)))
+            rows.append(("peak of max |G|", f"{number(up[k])} at {number(f[k])} Hz"))
+        rows.append(("unbounded at", f"{int(self.unbounded.sum())} frequencies"))
+        return rows
+
+    def summary(self) -> str:
+        """A few lines: the family, the grid, the range of ``|G|``, where it is unbounded.
+
+        Examples
+        --------
+        >>> from intervalsysid.interval.examples import minimast_standin
+        >>> env = frequency_envelope(minimast_standin(), [1.0, 2.0])
+        >>> print(env.summary().splitlines()[1])
+        grid: 2 frequencies, 1 to 2 Hz
+        """
+        return text_rows(self._display_rows())
+
+    def __repr__(self) -> str:
+        f = self.frequency_hz
+        name = "" if self.family.name is None else f" of {self.family.name!r}"
+        return (
+            f"<{type(self).__name__}{name}: {f.size} frequencies, {number(f.min())} to "
+            f"{number(f.max())} Hz, unbounded at {int(self.unbounded.sum())}>"
+        )
+
+    # ------------------------------------------------------------------ python-control
+    def to_frd(self, which: str = "center") -> Any:
+        """One curve of the envelope as a ``control.FrequencyResponseData`` (omega in rad/s).
+
+        Parameters
+        ----------
+        which : {"center", "upper", "lower"}
+            ``"center"``: the frequency response of the box-centre member (a member of the
+            family: magnitude and phase).  ``"upper"`` / ``"lower"``: the magnitude bounds
+            ``max |G|`` / ``min |G|`` as real, positive data (phase 0): curves to draw or to
+            compare magnitudes with, not the response of any one system (each frequency's
+            bound is attained by another member); ``inf`` where the family is unbounded.
+
+        Returns
+        -------
+        control.FrequencyResponseData
+            Discrete with the family's ``dt`` for ``"z"``, continuous for ``"s"``.
+
+        Examples
+        --------
+        >>> from intervalsysid.interval.examples import minimast_standin
+        >>> env = frequency_envelope(minimast_standin(), [1.0, 2.0])
+        >>> upper = env.to_frd("upper")
+        >>> bool(np.allclose(upper.magnitude, env.magnitude_upper)), upper.dt
+        (True, 0.02)
+        >>> bool(np.allclose(env.to_frd().omega, 2 * np.pi * env.frequency_hz))
+        True
+        """
+        curves = {
+            "center": self.center_response,
+            "upper": np.where(self.unbounded, np.inf, self.magnitude_upper),
+            "lower": self.magnitude_lower,
+        }
+        if which not in curves:
+            raise InputError(
+                f"which = {which!r} is not a curve of the envelope: use 'center', 'upper' or "
+                "'lower'"
+            )
+        label = {"center": "box-centre member", "upper": "max |G|", "lower": "min |G|"}[which]
+        name = label if self.family.name is None else f"{self.family.name}: {label}"
+        return frequency_response_data(
+            curves[which].astype(complex),
+            self.frequency_hz,
+            self.family.dt if self.family.domain == "z" else None,
+            name=name,
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """The ``envelope`` entry of ``analysis.json`` (null where unbounded / undefined)."""
         return {
@@ -123,6 +228,15 @@ class Envelope:
             "phase_upper_deg": float_list(self.phase_upper_deg),
             "unbounded_frequency_hz": float_list(self.unbounded_frequency_hz),
         }
+
+
+def _required_grid(
+    frequency_hz: ArrayLike | None, omega: ArrayLike | None, where: str
+) -> NDArray[np.float64]:
+    f = frequency_hz_of(frequency_hz, omega, where)
+    if f is None:
+        raise InputError(f"{where} needs a frequency grid: give frequency_hz (Hz) or omega (rad/s)")
+    return f
 
 
 def _check_grid(frequency_hz: ArrayLike, family: AffineFamily) -> NDArray[np.float64]:
@@ -156,15 +270,22 @@ def _unwrapped_angle(z: NDArray[np.complex128]) -> NDArray[np.float64]:
     return out
 
 
-def frequency_envelope(family: AffineFamily, frequency_hz: ArrayLike) -> Envelope:
+def frequency_envelope(
+    family: AffineFamily,
+    frequency_hz: ArrayLike | None = None,
+    *,
+    omega: ArrayLike | None = None,
+) -> Envelope:
     """Exact magnitude and phase envelopes of the family on a frequency grid in Hz.
 
     Parameters
     ----------
     family : AffineFamily
-    frequency_hz : array_like
+    frequency_hz : array_like, optional
         Frequencies in Hz (``0 <= f <= 1/(2 dt)`` for z).  Boundary points are
         ``z = exp(j 2 pi f dt)`` or ``s = j 2 pi f``.
+    omega : array_like, optional
+        The grid in rad/s instead (python-control's unit): exactly one of the two.
 
     Examples
     --------
@@ -178,8 +299,10 @@ def frequency_envelope(family: AffineFamily, frequency_hz: ArrayLike) -> Envelop
     ([0.25], [3.0])
     >>> env.member(0, "upper")
     (array([0.5]), array([-0.5]))
+    >>> frequency_envelope(fam, omega=[0.0]).magnitude_upper.tolist()
+    [3.0]
     """
-    f = _check_grid(frequency_hz, family)
+    f = _check_grid(_required_grid(frequency_hz, omega, "frequency_envelope"), family)
     got, w0 = _value_set_parts(family, f, _PARTS)
     unbounded = got["d_contains"]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -302,15 +425,20 @@ def _hull_contains_origin(values: NDArray[np.complex128]) -> NDArray[np.bool_]:
 
 
 def edge_enumeration_envelope(
-    family: AffineFamily, frequency_hz: ArrayLike, chunk: int = 64, max_vertices: int = 4096
+    family: AffineFamily,
+    frequency_hz: ArrayLike | None = None,
+    chunk: int = 64,
+    max_vertices: int = 4096,
+    *,
+    omega: ArrayLike | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Reference envelope by enumerating every edge of the joint ``(kN + kD)``-dimensional box.
 
     The naive reading of the edge theorem: along each box edge ``|G|`` has closed-form
     extremes (``N`` or ``D`` moves on a segment, the other is fixed), and the extremes over
     the box are attained on edges; 0 inside a value set is detected from the vertex values
-    (largest angular gap).  ``(kN + kD) 2**(kN + kD - 1)`` edges per frequency.  Returns
-    ``(lower, upper)``.
+    (largest angular gap).  ``(kN + kD) 2**(kN + kD - 1)`` edges per frequency.  The grid is
+    ``frequency_hz`` (Hz) or ``omega`` (rad/s).  Returns ``(lower, upper)``.
 
     Examples
     --------
@@ -322,7 +450,7 @@ def edge_enumeration_envelope(
     >>> [v.tolist() for v in edge_enumeration_envelope(fam, [0.0])]
     [[0.25], [3.0]]
     """
-    f = _check_grid(frequency_hz, family)
+    f = _check_grid(_required_grid(frequency_hz, omega, "edge_enumeration_envelope"), family)
     family, w0 = frequency_scaled(family)  # s: in s / w0 (the same quotients)
     x = family.points(f) / w0
     num, den = family.numerator, family.denominator
@@ -421,86 +549,148 @@ def plot_envelope(
     *,
     measured: ArrayLike | None = None,
     measured_frequency_hz: ArrayLike | None = None,
+    measured_omega: ArrayLike | None = None,
     additive_bound: float | ArrayLike | None = None,
     nominal: ArrayLike | None = None,
     phase: bool = True,
     title: str | None = None,
     figsize: tuple[float, float] = (8.0, 6.0),
+    axes: Any = None,
+    frequency_unit: str = "Hz",
 ) -> Any:
-    """Bode plot of the envelopes (Fig. 7 style); returns a :class:`matplotlib.figure.Figure`.
+    """Bode plot of the envelopes (Fig. 7 style), in a new figure or into given axes.
 
     Parameters
     ----------
     envelope : Envelope
     measured : array_like, optional
         A measured spectrum (complex or magnitude), e.g. ``ghat``, on
-        ``measured_frequency_hz`` (default: the envelope grid).  Drawn dotted.
+        ``measured_frequency_hz`` (Hz) or ``measured_omega`` (rad/s) (default: the envelope
+        grid).  Drawn dotted.
     additive_bound : float or array_like, optional
         A nonparametric bound ``|Delta G|`` (on the envelope grid): the curves
         ``max|G| + |Delta G|`` (solid) and ``min|G| - |Delta G|`` (dashed) are drawn.
     nominal : array_like of complex, optional
         A nominal frequency response on the envelope grid.
     phase : bool
-        Add the phase-range panel.
+        Add the phase-range panel (degrees).
+    axes : matplotlib Axes or sequence of Axes, optional
+        Draw into these instead of a new figure: ``(magnitude, phase)``, or one Axes for the
+        magnitude alone.  The axes are set to log scales and otherwise left as they are (no
+        labels, limits or legend: the artists carry labels for ``ax.legend()``).  To overlay
+        on python-control, pass ``control.bode_plot(sys).axes[:, 0]`` with
+        ``frequency_unit="rad/s"`` (its default unit; magnitude as a ratio, phase in
+        degrees).
+    frequency_unit : {"Hz", "rad/s"}
+        Unit of the frequency axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or list of matplotlib artists
+        A new figure (no pyplot state), or, with ``axes``, the artists drawn into them.
 
     Examples
     --------
     >>> from intervalsysid.interval.examples import minimast_standin
     >>> fam = minimast_standin()
-    >>> fig = plot_envelope(frequency_envelope(fam, default_frequency_grid(fam, 200)),
-    ...                     additive_bound=5e-8)
+    >>> env = frequency_envelope(fam, default_frequency_grid(fam, 200))
+    >>> fig = plot_envelope(env, additive_bound=5e-8)
     >>> len(fig.axes)
     2
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure().subplots()
+    >>> artists = plot_envelope(env, axes=ax, frequency_unit="rad/s")
+    >>> artists[0].get_label(), ax.get_xscale()
+    ('interval family', 'log')
     """
-    from matplotlib.figure import Figure
+    factor = frequency_factor(frequency_unit)
+    given = given_axes(axes, 1, "plot_envelope")
+    fig = None
+    if given is None:
+        from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(2, 1, sharex=True) if phase else [fig.subplots(1, 1)]
-    ax = axes[0]
+        fig = Figure(figsize=figsize, layout="constrained")
+        panels = fig.subplots(2, 1, sharex=True) if phase else [fig.subplots(1, 1)]
+    else:
+        panels = given[:2] if phase else given[:1]
+    ax = panels[0]
+    artists: list[Any] = []
     f = envelope.frequency_hz
+    x = f * factor
     pos = f > 0
     up = np.where(envelope.unbounded, np.nan, envelope.magnitude_upper)
     lo = envelope.magnitude_lower
-    ax.fill_between(
-        f[pos],
-        np.maximum(lo[pos], 1e-300),
-        up[pos],
-        color="C0",
-        alpha=0.25,
-        linewidth=0,
-        label="interval family",
+    artists.append(
+        ax.fill_between(
+            x[pos],
+            np.maximum(lo[pos], 1e-300),
+            up[pos],
+            color="C0",
+            alpha=0.25,
+            linewidth=0,
+            label="interval family",
+        )
     )
-    ax.plot(f[pos], up[pos], color="C0", linewidth=0.8)
-    ax.plot(f[pos], lo[pos], color="C0", linewidth=0.8)
+    artists += ax.plot(x[pos], up[pos], color="C0", linewidth=0.8)
+    artists += ax.plot(x[pos], lo[pos], color="C0", linewidth=0.8)
     if additive_bound is not None:
         dg = np.broadcast_to(np.abs(np.asarray(additive_bound, dtype=float)), f.shape)
-        ax.plot(f[pos], (up + dg)[pos], "k-", linewidth=1.0, label="max|G| + |ΔG|")
+        artists += ax.plot(x[pos], (up + dg)[pos], "k-", linewidth=1.0, label="max|G| + |ΔG|")
         low = lo - dg
         low = np.where(low > 0, low, np.nan)
-        ax.plot(f[pos], low[pos], "k--", linewidth=1.0, label="min|G| - |ΔG|")
+        artists += ax.plot(x[pos], low[pos], "k--", linewidth=1.0, label="min|G| - |ΔG|")
     if nominal is not None:
-        ax.plot(f[pos], np.abs(np.asarray(nominal))[pos], "C1-", linewidth=1.0, label="nominal")
+        artists += ax.plot(
+            x[pos], np.abs(np.asarray(nominal))[pos], "C1-", linewidth=1.0, label="nominal"
+        )
     if measured is not None:
-        fm = f if measured_frequency_hz is None else np.asarray(measured_frequency_hz, float)
+        fm = frequency_hz_of(measured_frequency_hz, measured_omega, "plot_envelope's measured")
+        fm = f if fm is None else fm
         mag = np.abs(np.asarray(measured))
         ok = fm > 0
-        ax.plot(fm[ok], mag[ok], "k:", linewidth=1.0, label="measured")
+        artists += ax.plot(fm[ok] * factor, mag[ok], "k:", linewidth=1.0, label="measured")
     fu = envelope.unbounded_frequency_hz
     if fu.size:
         # One collection per axis: hundreds of separate lines make the figure slow to draw.
-        for a in axes:
-            a.vlines(
-                fu, 0, 1, transform=a.get_xaxis_transform(), color="C3", alpha=0.3, linewidth=0.8
+        for a in panels:
+            artists.append(
+                a.vlines(
+                    fu * factor,
+                    0,
+                    1,
+                    transform=a.get_xaxis_transform(),
+                    color="C3",
+                    alpha=0.3,
+                    linewidth=0.8,
+                )
             )
-    if envelope.unbounded.any():
-        ax.plot([], [], color="C3", alpha=0.5, label="unbounded (pole on boundary)")
+        # A proxy: the legend names the lines once, not once per frequency.
+        artists += ax.plot([], [], color="C3", alpha=0.5, label="unbounded (pole on boundary)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    if phase and len(panels) > 1:
+        axp = panels[1]
+        artists.append(
+            axp.fill_between(
+                x[pos],
+                envelope.phase_lower_deg[pos],
+                envelope.phase_upper_deg[pos],
+                color="C0",
+                alpha=0.25,
+                linewidth=0,
+                label="phase range",
+            )
+        )
+        artists += axp.plot(x[pos], envelope.phase_lower_deg[pos], color="C0", linewidth=0.8)
+        artists += axp.plot(x[pos], envelope.phase_upper_deg[pos], color="C0", linewidth=0.8)
+        axp.set_xscale("log")
+    if fig is None:
+        return artists
     shown = np.concatenate([up[pos], lo[pos]])
     shown = shown[np.isfinite(shown) & (shown > 0)]
     if shown.size and shown.max() <= shown.min() * (1 + 1e-6):
         # A flat envelope (a constant family): a decade around it, not a singular view.
         ax.set_ylim(shown.min() / 3.0, shown.max() * 3.0)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
     ax.set_ylabel("magnitude")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize="small")
@@ -508,18 +698,7 @@ def plot_envelope(
         # A title may be a name from a file: shown as written, never parsed as mathtext.
         ax.set_title(title, parse_math=False)
     if phase:
-        axp = axes[1]
-        axp.fill_between(
-            f[pos],
-            envelope.phase_lower_deg[pos],
-            envelope.phase_upper_deg[pos],
-            color="C0",
-            alpha=0.25,
-            linewidth=0,
-        )
-        axp.plot(f[pos], envelope.phase_lower_deg[pos], color="C0", linewidth=0.8)
-        axp.plot(f[pos], envelope.phase_upper_deg[pos], color="C0", linewidth=0.8)
-        axp.set_ylabel("phase (deg)")
-        axp.grid(True, which="both", alpha=0.3)
-    axes[-1].set_xlabel("frequency (Hz)")
+        panels[1].set_ylabel("phase (deg)")
+        panels[1].grid(True, which="both", alpha=0.3)
+    panels[-1].set_xlabel(f"frequency ({frequency_unit})")
     return fig

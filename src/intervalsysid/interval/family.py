@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import Display
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled
 from intervalsysid.jsonutil import read_json_file
@@ -446,7 +447,7 @@ def _effective_degree(poly: AffinePolynomial) -> int:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class AffineFamily:
+class AffineFamily(Display):
     """An interval family ``G = N(x, a) / D(x, b)`` with independent boxes for ``a`` and ``b``.
 
     Parameters
@@ -534,6 +535,15 @@ class AffineFamily:
 
     def __repr__(self) -> str:
         return f"<AffineFamily: {self.summary()}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [("name", self.name or "(unnamed)")]
+        rows.append(("domain", f"z, dt = {self.dt:g} s" if self.domain == "z" else "s"))
+        for label, poly in (("numerator", self.numerator), ("denominator", self.denominator)):
+            rows.append((label, f"degree {poly.degree}, {poly.n_params} coordinates"))
+        if self.description:
+            rows.append(("description", self.description))
+        return rows
 
     # ------------------------------------------------------------------ properties
     @property
@@ -656,8 +666,8 @@ class AffineFamily:
         return out
 
 
-@dataclass(frozen=True, eq=False)
-class Controller:
+@dataclass(frozen=True, eq=False, repr=False)
+class Controller(Display):
     """A fixed controller ``C = N_c / D_c`` in the domain ``"z"`` (with ``dt``) or ``"s"``.
 
     Examples
@@ -697,6 +707,23 @@ class Controller:
         object.__setattr__(self, "denominator", _readonly(den))
         if self.dt is not None:
             object.__setattr__(self, "dt", float(self.dt))
+
+    def __repr__(self) -> str:
+        where = f"z (dt = {self.dt:g} s)" if self.domain == "z" else "s"
+        return (
+            f"<Controller in {where}: numerator {self.numerator.tolist()}, denominator "
+            f"{self.denominator.tolist()}>"
+            if self.numerator.size + self.denominator.size <= 8
+            else f"<Controller in {where}: numerator degree {self.numerator.size - 1}, "
+            f"denominator degree {self.denominator.size - 1}>"
+        )
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        return [
+            ("domain", f"z, dt = {self.dt:g} s" if self.domain == "z" else "s"),
+            ("numerator", str(self.numerator.tolist())),
+            ("denominator", str(self.denominator.tolist())),
+        ]
 
     @classmethod
     def from_dict(cls, data: Any) -> Controller:

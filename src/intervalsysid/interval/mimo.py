@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import Display
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, polynomial_scale, scale_coefficients
 from intervalsysid.interval.family import (
@@ -469,7 +470,7 @@ def _bound(value: Any, rows: int, cols: int) -> float | NDArray[np.float64]:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class MIMOFamily:
+class MIMOFamily(Display):
     """A MIMO interval family ``G = N(x, a) / d(x, b)`` (``q x r``) with a shared denominator.
 
     Parameters
@@ -587,6 +588,26 @@ class MIMOFamily:
 
     def __repr__(self) -> str:
         return f"<MIMOFamily: {self.summary()}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [
+            ("name", self.name or "(unnamed)"),
+            ("domain", f"z, dt = {self.dt:g} s" if self.domain == "z" else "s"),
+            ("outputs", ", ".join(self.outputs)),
+            ("inputs", ", ".join(self.inputs)),
+            (
+                "numerator",
+                f"{self.shape[0]} x {self.shape[1]}, degree {self.numerator.degree}, "
+                f"{self.numerator.n_params} coordinates",
+            ),
+            (
+                "shared denominator",
+                f"degree {self.denominator.degree}, {self.denominator.n_params} coordinates",
+            ),
+        ]
+        if self.description:
+            rows.append(("description", self.description))
+        return rows
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -781,7 +802,7 @@ def frequency_scaled_mimo(family: MIMOFamily) -> tuple[MIMOFamily, float]:
 
 # ---------------------------------------------------------------------------- the controller
 @dataclass(frozen=True, eq=False, repr=False)
-class MIMOController:
+class MIMOController(Display):
     """A fixed MIMO controller ``K = P / c``: an ``r x q`` polynomial matrix over one denominator.
 
     ``K`` maps the plant's ``q`` outputs to its ``r`` inputs (negative feedback, ``u = -K y``
@@ -871,6 +892,19 @@ class MIMOController:
         r, q = self.shape
         deg = self.denominator.size - 1
         return f"<MIMOController: {r} x {q} in {self.domain}, denominator degree {deg}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        r, q = self.shape
+        rows = [
+            ("domain", f"z, dt = {self.dt:g} s" if self.domain == "z" else "s"),
+            ("shape", f"{r} outputs x {q} inputs"),
+            ("denominator", str(self.denominator.tolist())),
+        ]
+        for key in ("inputs", "outputs"):
+            names = getattr(self, key)
+            if names is not None:
+                rows.append((key, ", ".join(names)))
+        return rows
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
+from intervalsysid.interval._display import Display, number, text_rows
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import check_terms, frequency_scaled
 from intervalsysid.interval.envelope import (
@@ -49,13 +50,15 @@ from intervalsysid.interval.envelope import (
     _COORD_PARTS,
     Envelope,
     _check_grid,
+    _required_grid,
     _times,
     _unwrapped_angle,
     _value_set_parts,
     default_frequency_grid,
     frequency_envelope,
 )
-from intervalsysid.interval.family import AffineFamily, AffinePolynomial, Controller
+from intervalsysid.interval.family import AffineFamily, AffinePolynomial
+from intervalsysid.interval.interop import frequency_hz_of
 from intervalsysid.interval.mimo import (
     AffineMatrixPolynomial,
     MIMOController,
@@ -154,8 +157,8 @@ def _entry_basis(
     return rows, ent.astype(np.intp), used
 
 
-@dataclass(frozen=True, eq=False)
-class SingularValueEnvelope:
+@dataclass(frozen=True, eq=False, repr=False)
+class SingularValueEnvelope(Display):
     """The largest singular value of ``G`` over the family, per frequency (arrays of ``F``).
 
     Attributes
@@ -203,6 +206,40 @@ class SingularValueEnvelope:
         return self.frequency_hz[self.unbounded]
 
     @property
+    def omega(self) -> NDArray[np.float64]:
+        """The grid in rad/s, ``2 pi frequency_hz`` (python-control's unit)."""
+        return 2 * np.pi * self.frequency_hz
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        f = self.frequency_hz
+        up = self.upper[~self.unbounded]
+        return [
+            ("grid", f"{f.size} frequencies, {number(f.min())} to {number(f.max())} Hz"),
+            ("max sigma_max(G) at most", number(float(np.max(up))) if up.size else "unbounded"),
+            ("upper/attained gap", f"{100 * self.relative_gap:.2g} %"),
+            ("exact at", f"{int(np.sum(self.exact))} frequencies"),
+            ("unbounded at", f"{int(np.sum(self.unbounded))} frequencies"),
+        ]
+
+    def summary(self) -> str:
+        """A few lines: the grid, the largest upper bound, the gap to the attained value.
+
+        Examples
+        --------
+        >>> from intervalsysid.interval.mimo_examples import mimo_example
+        >>> print(singular_value_envelope(mimo_example(), [1.0]).summary().splitlines()[0])
+        grid: 1 frequencies, 1 to 1 Hz
+        """
+        return text_rows(self._display_rows())
+
+    def __repr__(self) -> str:
+        f = self.frequency_hz
+        return (
+            f"<SingularValueEnvelope: {f.size} frequencies, {number(f.min())} to "
+            f"{number(f.max())} Hz, gap {100 * self.relative_gap:.2g} %>"
+        )
+
+    @property
     def relative_gap(self) -> float:
         """Largest ``upper / attained - 1`` over the bounded frequencies (0 when exact)."""
         ok = ~self.unbounded & (self.attained > 0) & np.isfinite(self.attained)
@@ -229,8 +266,9 @@ class SingularValueEnvelope:
 @_one_blas_thread
 def singular_value_envelope(
     family: MIMOFamily,
-    frequency_hz: ArrayLike,
+    frequency_hz: ArrayLike | None = None,
     *,
+    omega: ArrayLike | None = None,
     max_vertices: int = MAX_EXACT_VERTICES,
     seed: int = 0,
     structured: bool = True,
@@ -247,7 +285,8 @@ def singular_value_envelope(
     a vertex found by sign-ascent iterations: the true maximum lies between them
     (``docs/interval.md`` gives the gap measured on an example: a few per cent).
     ``structured=False`` forces the general path (for comparison: same guarantees, slower
-    on entry-sparse numerators: its generators are dense ``q x r`` matrices).
+    on entry-sparse numerators: its generators are dense ``q x r`` matrices).  The grid is
+    ``frequency_hz`` (Hz) or ``omega`` (rad/s).
 
     Examples
     --------
@@ -261,7 +300,7 @@ def singular_value_envelope(
     True
     """
     entry = family.entry(0, 0)
-    f = _check_grid(frequency_hz, entry)
+    f = _check_grid(_required_grid(frequency_hz, omega, "singular_value_envelope"), entry)
     fam, w0 = frequency_scaled_mimo(family)
     x = family.points(f) / w0
     q, r = family.shape
@@ -339,7 +378,7 @@ def singular_value_envelope(
     )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class ChannelEnvelope(Envelope):
     """The :class:`~intervalsysid.interval.envelope.Envelope` of one channel of a MIMO family.
 
@@ -406,13 +445,18 @@ def _channel_family(
 
 
 def channel_envelope(
-    family: MIMOFamily, output: int | str, input: int | str, frequency_hz: ArrayLike
+    family: MIMOFamily,
+    output: int | str,
+    input: int | str,
+    frequency_hz: ArrayLike | None = None,
+    *,
+    omega: ArrayLike | None = None,
 ) -> ChannelEnvelope:
     """Exact envelope of one channel: :func:`frequency_envelope` of ``family.entry(i, j)``.
 
     The basis polynomials that are zero in the channel are dropped first (they change no
     value set); the result is a :class:`ChannelEnvelope` whose members are in the full
-    family's coordinates.
+    family's coordinates.  The grid is ``frequency_hz`` (Hz) or ``omega`` (rad/s).
 
     Examples
     --------
@@ -425,7 +469,8 @@ def channel_envelope(
     i = family._index(output, family.outputs, "output")
     j = family._index(input, family.inputs, "input")
     full, reduced, kept = _channel_family(family, i, j)
-    env = frequency_envelope(full if reduced is None else reduced, frequency_hz)
+    grid = _required_grid(frequency_hz, omega, "channel_envelope")
+    env = frequency_envelope(full if reduced is None else reduced, grid)
     return _as_channel(env, full, reduced, kept)
 
 
@@ -442,13 +487,14 @@ def _as_channel(
 
 @_one_blas_thread
 def channel_envelopes(
-    family: MIMOFamily, frequency_hz: ArrayLike
+    family: MIMOFamily, frequency_hz: ArrayLike | None = None, *, omega: ArrayLike | None = None
 ) -> tuple[tuple[ChannelEnvelope, ...], ...]:
     """Exact envelopes of every channel: ``[outputs][inputs]`` of :class:`ChannelEnvelope`.
 
     The same numbers as :func:`channel_envelope` (:func:`frequency_envelope` of each
     channel's own family, bit for bit: tested), computed together: the shared
     denominator's value sets once, and of the numerators' only what an envelope keeps.
+    The grid is ``frequency_hz`` (Hz) or ``omega`` (rad/s).
 
     Examples
     --------
@@ -458,7 +504,7 @@ def channel_envelopes(
     (3, 2, (2,))
     """
     q, r = family.shape
-    f = _check_grid(frequency_hz, family.entry(0, 0))
+    f = _check_grid(_required_grid(frequency_hz, omega, "channel_envelopes"), family.entry(0, 0))
     parts = [_channel_family(family, i, j) for i in range(q) for j in range(r)]
     own = [full if reduced is None else reduced for full, reduced, _ in parts]
     scaled = [frequency_scaled(e) for e in own]
@@ -568,7 +614,7 @@ def _assemble(
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class MIMOFamilyAnalysis:
+class MIMOFamilyAnalysis(Display):
     """Everything :func:`analyze_mimo_family` computes for one MIMO family.
 
     Attributes
@@ -625,6 +671,23 @@ class MIMOFamilyAnalysis:
     def __repr__(self) -> str:
         return f"<MIMOFamilyAnalysis: {self.summary().splitlines()[0]}>"
 
+    def _display_rows(self) -> list[tuple[str, str]]:
+        st = self.stability
+        rows = [
+            ("family", self.family.summary()),
+            (
+                "shared denominator",
+                "robustly stable" if st.robustly_stable else "NOT robustly stable",
+            ),
+            ("method", st.method),
+            ("stability margin", number(st.margin)),
+            *self.singular_values._display_rows(),
+            ("root clusters", str(len(self.root_clusters.clusters))),
+        ]
+        if self.closed_loop is not None:
+            rows.append(("closed loop", self.closed_loop.summary()))
+        return rows
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (the MIMO ``analysis.json`` layout, ``docs/interval.md``)."""
         channels = []
@@ -645,7 +708,11 @@ class MIMOFamilyAnalysis:
         }
 
     def plot_envelope(self, **kwargs: Any) -> Any:
-        """Grid of the channels' envelopes (:func:`~.mimo_plot.plot_channel_envelopes`)."""
+        """Grid of the channels' envelopes (:func:`~.mimo_plot.plot_channel_envelopes`).
+
+        Takes its keywords: ``axes=`` (a ``q x r`` array, e.g. a python-control
+        ``bode_plot``'s magnitude rows, with ``frequency_unit="rad/s"``) returns the artists.
+        """
         from intervalsysid.interval.mimo_plot import plot_channel_envelopes
 
         kwargs.setdefault("bound", self.family.bound_matrix)
@@ -654,13 +721,16 @@ class MIMOFamilyAnalysis:
         )
 
     def plot_singular_values(self, **kwargs: Any) -> Any:
-        """The singular-value envelope (:func:`~.mimo_plot.plot_singular_value_envelope`)."""
+        """The singular-value envelope (:func:`~.mimo_plot.plot_singular_value_envelope`).
+
+        Takes its keywords: ``ax=`` draws into a given Axes and returns the artists.
+        """
         from intervalsysid.interval.mimo_plot import plot_singular_value_envelope
 
         return plot_singular_value_envelope(self.singular_values, **kwargs)
 
     def plot_root_clusters(self, **kwargs: Any) -> Any:
-        """Root clusters of the shared denominator."""
+        """Root clusters of the shared denominator (:func:`~.roots.plot_root_clusters`)."""
         return plot_root_clusters(self.root_clusters, **kwargs)
 
     def figures(self, title: str | None = None) -> dict[str, Any]:
@@ -675,8 +745,10 @@ class MIMOFamilyAnalysis:
 @_one_blas_thread
 def analyze_mimo_family(
     family: MIMOFamily,
-    controller: MIMOController | Controller | None = None,
+    controller: Any = None,
     frequency_hz: ArrayLike | None = None,
+    *,
+    omega: ArrayLike | None = None,
 ) -> MIMOFamilyAnalysis:
     """Analyse a MIMO interval family (and its closed loop with a controller).
 
@@ -684,10 +756,14 @@ def analyze_mimo_family(
     ----------
     family : MIMOFamily
     controller : MIMOController, optional
-        ``r x q``, same domain and ``dt`` (a SISO Controller for a ``1 x 1`` family).
+        ``r x q``, same domain and ``dt`` (a SISO Controller for a ``1 x 1`` family), or a
+        python-control ``TransferFunction`` / ``StateSpace`` with ``r`` outputs and ``q``
+        inputs (:func:`~intervalsysid.interval.interop.controller_from_control`).
     frequency_hz : array_like, optional
         Default: :func:`~intervalsysid.interval.envelope.default_frequency_grid` of the
         shared denominator.
+    omega : array_like, optional
+        The grid in rad/s instead; not both.
 
     Examples
     --------
@@ -698,11 +774,8 @@ def analyze_mimo_family(
     """
     ctrl = None if controller is None else as_mimo_controller(family, controller)
     entry = family.entry(0, 0)
-    grid = (
-        default_frequency_grid(entry)
-        if frequency_hz is None
-        else np.asarray(frequency_hz, dtype=float)
-    )
+    given = frequency_hz_of(frequency_hz, omega, "analyze_mimo_family")
+    grid = default_frequency_grid(entry) if given is None else given
     envelopes = channel_envelopes(family, grid)
     sv = singular_value_envelope(family, grid)
     clusters = family_root_clusters(entry)  # the shared denominator's (entry's numerator unused)

@@ -65,9 +65,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import Display
 from intervalsysid.interval._poly import polyval
 from intervalsysid.interval._scaling import frequency_scale, scale_coefficients
 from intervalsysid.interval.family import MAX_MAGNITUDE, MAX_VERTICES, Controller
+from intervalsysid.interval.interop import as_controller
 from intervalsysid.interval.mimo import AffineMatrixPolynomial, MIMOController, MIMOFamily
 from intervalsysid.interval.sigma import (
     affine_sigma_max,
@@ -98,13 +100,12 @@ _EPS = float(np.finfo(float).eps)
 
 
 # ---------------------------------------------------------------------------- the loop
-def as_mimo_controller(
-    family: MIMOFamily, controller: MIMOController | Controller
-) -> MIMOController:
+def as_mimo_controller(family: MIMOFamily, controller: Any) -> MIMOController:
     """The controller as a checked :class:`MIMOController` for ``family``.
 
     A SISO :class:`~intervalsysid.interval.family.Controller` is accepted for a ``1 x 1``
-    family.
+    family, and a python-control ``TransferFunction`` or ``StateSpace`` is converted
+    (:func:`~intervalsysid.interval.interop.controller_from_control`).
 
     Examples
     --------
@@ -112,6 +113,7 @@ def as_mimo_controller(
     >>> as_mimo_controller(mimo_example(), mimo_example_controller()).shape
     (2, 3)
     """
+    controller = as_controller(controller, family.dt)
     if isinstance(controller, Controller):
         if family.shape != (1, 1):
             raise InputError(
@@ -400,7 +402,7 @@ class SmallGainCertificate:
 
 
 @dataclass(frozen=True, eq=False, repr=False)
-class MIMOStability:
+class MIMOStability(Display):
     """Closed-loop robust stability of a MIMO family with a controller: one verdict.
 
     Attributes
@@ -453,6 +455,13 @@ class MIMOStability:
 
     def __repr__(self) -> str:
         return f"<MIMOStability: {self.summary()}>"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        return [
+            ("verdict", self.verdict),
+            ("why", self.summary().partition(": ")[2]),
+            ("centre member's roots", str(self.center_roots.size)),
+        ]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (the ``closed_loop`` entry of a MIMO ``analysis.json``)."""

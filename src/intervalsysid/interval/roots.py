@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import Display, given_axes
 from intervalsysid.interval._poly import roots_batch
 from intervalsysid.interval._scaling import (
     check_terms,
@@ -118,7 +119,7 @@ def _signed_area(poly: NDArray[np.complex128]) -> float:
 
 
 # ---------------------------------------------------------------------------- results
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class RootCluster:
     """One connected root cluster.
 
@@ -176,6 +177,12 @@ class RootCluster:
         inside[idx] = hit
         return inside
 
+    def __repr__(self) -> str:
+        return (
+            f"<RootCluster: f {_range_words(*self.frequency_hz, 4)} Hz, damping ratio "
+            f"{_range_words(*self.damping_ratio, 3)}, {self.polygon.size} vertices>"
+        )
+
     @property
     def area(self) -> float:
         """Area enclosed by the outer polygon minus the holes."""
@@ -190,9 +197,19 @@ class RootCluster:
         }
 
 
-@dataclass(frozen=True, eq=False)
-class RootClusters:
-    """All root clusters of a family, with the edge-theorem loci and the centre roots."""
+@dataclass(frozen=True, eq=False, repr=False)
+class RootClusters(Display):
+    """All root clusters of a family, with the edge-theorem loci and the centre roots.
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> rc = family_root_clusters(minimast_standin())
+    >>> rc  # doctest: +ELLIPSIS
+    <RootClusters: 6 clusters in z (dt = 0.02 s), 0.8002 to 6.163 Hz>
+    >>> print(rc.summary().splitlines()[1])  # doctest: +ELLIPSIS
+    cluster 1: f 0.8... to 0.8... Hz, damping ratio 0.0... to 0.0...
+    """
 
     domain: Domain
     dt: float | None
@@ -208,6 +225,33 @@ class RootClusters:
         for c in self.clusters:
             out |= c.contains(pts, tol)
         return out
+
+    def _where(self) -> str:
+        return f"z (dt = {self.dt:g} s)" if self.domain == "z" else "s"
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [("domain", self._where()), ("clusters", str(len(self.clusters)))]
+        shown = sorted(self.clusters, key=_frequency_order)
+        for k, c in enumerate(shown, 1):
+            rows.append(
+                (
+                    f"cluster {k}",
+                    f"f {_range_words(*c.frequency_hz, 4)} Hz, damping ratio "
+                    f"{_range_words(*c.damping_ratio, 3)}",
+                )
+            )
+        return rows
+
+    def summary(self) -> str:
+        """One line per cluster (by frequency): natural-frequency and damping ranges."""
+        rows = self._display_rows()
+        head = f"{len(self.clusters)} root clusters in {self._where()}"
+        return "\n".join([head, *(f"{key}: {value}" for key, value in rows[2:])])
+
+    def __repr__(self) -> str:
+        f = [v for c in self.clusters for v in c.frequency_hz if np.isfinite(v)]
+        reach = f", {min(f):.4g} to {max(f):.4g} Hz" if f else ""
+        return f"<RootClusters: {len(self.clusters)} clusters in {self._where()}{reach}>"
 
     def to_list(self) -> list[dict[str, Any]]:
         """The ``root_clusters`` entry of ``analysis.json``."""
@@ -884,8 +928,9 @@ def plot_root_clusters(
     title: str | None = None,
     time_unit: str | None = None,
     outside_note: str | None = None,
+    axes: Any = None,
 ) -> Any:
-    """Plot the clusters like the paper's Fig. 8; returns a :class:`matplotlib.figure.Figure`.
+    """Plot the clusters like the paper's Fig. 8, in a new figure or into given axes.
 
     Each panel is titled with its cluster's number (in order of increasing frequency, the
     order of the report's tables) and its natural-frequency and damping ranges, an unbounded
@@ -921,6 +966,16 @@ def plot_root_clusters(
     outside_note : str, optional
         Added to the legend's count of marked roots outside every cluster (say why they may
         be there), shown only when there are such roots.
+    axes : matplotlib Axes or sequence of Axes, optional
+        Draw into these instead of a new figure: one Axes per panel (one with
+        ``separate=False``), e.g. a python-control ``pole_zero_plot``'s or ``root_locus_plot``'s
+        (the same plane: ``z``, or ``s`` in rad/s).  Limits, labels and panel titles are set
+        as in the figure; the figure's legend and title are not (the artists carry labels).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or list of matplotlib artists
+        A new figure (no pyplot state), or, with ``axes``, the artists drawn into them.
 
     Examples
     --------
@@ -928,6 +983,12 @@ def plot_root_clusters(
     >>> fig = plot_root_clusters(family_root_clusters(minimast_standin()))
     >>> len(fig.axes), fig.axes[0].get_xlabel()
     (3, 'Re z')
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure().subplots()
+    >>> artists = plot_root_clusters(family_root_clusters(minimast_standin()), axes=ax,
+    ...                              separate=False)
+    >>> artists[0].get_label()
+    'root cluster (outer approximation)'
     """
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
@@ -1003,16 +1064,34 @@ def plot_root_clusters(
         if figsize
         else 3.6 * rows + 0.25 * title_lines + 0.2 * (legend_rows + note_lines) + 0.3
     )
-    fig = Figure(figsize=(width, height), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
-    for ax in axes[panels:]:
-        fig.delaxes(ax)
+    given = given_axes(axes, panels, "plot_root_clusters")
+    fig = None
+    if given is None:
+        fig = Figure(figsize=(width, height), layout="constrained")
+        panel_axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel()))
+        for ax in panel_axes[panels:]:
+            fig.delaxes(ax)
+    else:
+        panel_axes = given[:panels]
     groups = [[c] for c in sel] if separate else [sel]
-    for k, (ax, group) in enumerate(zip(axes, groups, strict=False)):
-        for c in group:
+    artists: list[Any] = []
+
+    def label(text: str, k: int) -> str:
+        # Each marker named once (first panel), as the figure's legend does.
+        return text if k == 0 else "_nolegend_"
+
+    for k, (ax, group) in enumerate(zip(panel_axes, groups, strict=False)):
+        for n, c in enumerate(group):
             ring = np.concatenate([c.polygon, c.polygon[:1]])
-            ax.fill(ring.real, ring.imag, color="C0", alpha=0.25, linewidth=0)
-            ax.plot(ring.real, ring.imag, color="C0", linewidth=0.8)
+            artists += ax.fill(
+                ring.real,
+                ring.imag,
+                color="C0",
+                alpha=0.25,
+                linewidth=0,
+                label=label("root cluster (outer approximation)", k + n),
+            )
+            artists += ax.plot(ring.real, ring.imag, color="C0", linewidth=0.8)
         if group:
             allp = np.concatenate([c.polygon for c in group])
             pad = 0.15 * max(np.ptp(allp.real), np.ptp(allp.imag), 1e-12)
@@ -1029,35 +1108,62 @@ def plot_root_clusters(
         if show_loci and loci.size:
             lv = loci[in_view(loci)]
             # Thousands of dots: one raster layer in an SVG (about 0.8 MB as vectors).
-            ax.plot(lv.real, lv.imag, ".", color="C0", markersize=1.5, rasterized=True)
+            artists += ax.plot(
+                lv.real,
+                lv.imag,
+                ".",
+                color="C0",
+                markersize=1.5,
+                rasterized=True,
+                label=label("root loci of exposed box edges", k),
+            )
         cr = clusters.center_roots[in_view(clusters.center_roots)]
-        ax.plot(cr.real, cr.imag, "k+", markersize=8, zorder=4)
+        artists += ax.plot(
+            cr.real,
+            cr.imag,
+            "k+",
+            markersize=8,
+            zorder=4,
+            label=label("box-centre member's roots", k),
+        )
         if extra is not None:
             ev = extra[in_view(extra)]
-            ax.plot(ev.real, ev.imag, "*", color="C3", markersize=5)
+            artists += ax.plot(
+                ev.real, ev.imag, "*", color="C3", markersize=5, label=label(extra_label, k)
+            )
         if nominal is not None:
             nv = nominal[in_view(nominal)]
-            ax.plot(nv.real, nv.imag, "x", color="C1", markersize=6, zorder=4)
+            artists += ax.plot(
+                nv.real,
+                nv.imag,
+                "x",
+                color="C1",
+                markersize=6,
+                zorder=4,
+                label=label("nominal model's poles", k),
+            )
         if domain == "z":
             th = np.linspace(0, 2 * np.pi, 20001)
             circle = np.exp(1j * th)
             # Points out of view become gaps (not chords across the panel) and leave the file.
             cv = np.where(in_view(circle), circle, np.nan)
             if np.isfinite(cv).any():
-                ax.plot(cv.real, cv.imag, "k-", linewidth=0.6)
+                artists += ax.plot(cv.real, cv.imag, "k-", linewidth=0.6, label=label(boundary, k))
         elif xl[0] <= 0.0 <= xl[1]:
-            ax.axvline(0.0, color="k", linewidth=0.6)
+            artists.append(ax.axvline(0.0, color="k", linewidth=0.6, label=label(boundary, k)))
         note = _boundary_note(domain, xl, yl)
         if note:
-            ax.text(
-                0.02,
-                0.02,
-                note,
-                transform=ax.transAxes,
-                fontsize="x-small",
-                color="0.3",
-                ha="left",
-                va="bottom",
+            artists.append(
+                ax.text(
+                    0.02,
+                    0.02,
+                    note,
+                    transform=ax.transAxes,
+                    fontsize="x-small",
+                    color="0.3",
+                    ha="left",
+                    va="bottom",
+                )
             )
         ax.set_xlim(*xl)
         ax.set_ylim(*yl)
@@ -1074,6 +1180,8 @@ def plot_root_clusters(
             ax.set_title(
                 _cluster_title(k + 1, group[0], domain, funit), fontsize="small", parse_math=False
             )
+    if fig is None:
+        return artists
     legend = fig.legend(
         handles=handles,
         loc="outside lower center",

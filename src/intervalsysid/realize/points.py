@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from .._deprecated import aliases
 from ..errors import InputError
+from ..interval._display import Display
 from .lsfit import (
     WEIGHTINGS,
     RealizationProblem,
@@ -55,7 +56,7 @@ _SINGULAR = 1e-10
 
 
 @dataclass(frozen=True, repr=False)
-class PointRealizations:
+class PointRealizations(Display):
     """The realised models of Eq. 12-19, one row per kept point (ascending frequency).
 
     Attributes

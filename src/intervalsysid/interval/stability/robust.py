@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from intervalsysid.errors import InputError
+from intervalsysid.interval._display import Display, number
 from intervalsysid.interval._poly import instability
 from intervalsysid.interval._scaling import polynomial_scale, scale_polynomial, scaled_roots
 from intervalsysid.interval.family import (
@@ -26,6 +27,7 @@ from intervalsysid.interval.family import (
     Domain,
     closed_loop_polynomial,
 )
+from intervalsysid.interval.interop import as_controller
 from intervalsysid.interval.poles import damping_ratio, natural_frequency
 from intervalsysid.interval.stability.edges import _edge_theorem_test
 from intervalsysid.interval.stability.kharitonov import kharitonov_polynomials, kharitonov_test
@@ -265,13 +267,19 @@ class DestabilizingMember:
         }
 
 
-@dataclass(frozen=True, eq=False)
-class StabilityResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class StabilityResult(Display):
     """Robust stability of a family's poles (open loop) or of its closed loop with a controller.
 
     ``to_dict()`` is the ``stability`` entry of ``analysis.json``:
     ``{robustly_stable, method, margin, destabilizing_member}`` (``margin`` null when
     infinite; ``destabilizing_member`` null when the family is stable).
+
+    Examples
+    --------
+    >>> from intervalsysid.interval.examples import minimast_standin
+    >>> family_stability(minimast_standin())
+    <StabilityResult: family robustly stable (zero-exclusion), margin 5.908>
     """
 
     robustly_stable: bool | None
@@ -284,6 +292,45 @@ class StabilityResult:
     characteristic_family: AffinePolynomial
     details: PolynomialStability = field(repr=False)
     explanation: dict[str, Any] | None = None
+
+    @property
+    def verdict(self) -> str:
+        """``"robustly stable"``, ``"NOT robustly stable"`` or ``"undecided"``."""
+        return {True: "robustly stable", False: "NOT robustly stable", None: "undecided"}[
+            self.robustly_stable
+        ]
+
+    def _display_rows(self) -> list[tuple[str, str]]:
+        rows = [
+            ("what", "closed loop" if self.closed_loop else "family (open loop)"),
+            ("verdict", self.verdict),
+            ("method", self.method),
+            (
+                "stability margin",
+                f"{number(self.margin)} (bracket {number(self.margin_lower)} to "
+                f"{number(self.margin_upper)})",
+            ),
+        ]
+        m = self.destabilizing_member
+        if m is not None:
+            worst = m.roots[np.argmax(np.abs(m.roots))] if m.roots.size else None
+            rows.append(
+                (
+                    "destabilizing member",
+                    f"instability {number(m.instability)}"
+                    + ("" if worst is None else f", root {complex(worst):.4g}"),
+                )
+            )
+        return rows
+
+    def summary(self) -> str:
+        """The verdict, the method and the margin (and a destabilizing member), a few lines."""
+        return "\n".join(f"{key}: {value}" for key, value in self._display_rows())
+
+    def __repr__(self) -> str:
+        what = "closed loop" if self.closed_loop else "family"
+        margin = number(self.margin)
+        return f"<StabilityResult: {what} {self.verdict} ({self.method}), margin {margin}>"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary in the ``analysis.json`` layout."""
@@ -368,15 +415,26 @@ def instability_explanation(
     return out
 
 
+def _siso_controller(controller: Any) -> Controller | None:
+    if controller is not None and not isinstance(controller, Controller):
+        raise InputError(
+            f"a {controller.shape[0]} x {controller.shape[1]} controller needs a MIMO family: "
+            "give a controller with one input and one output"
+        )
+    return controller
+
+
 def family_stability(
     family: AffineFamily,
-    controller: Controller | None = None,
+    controller: Any = None,
     *,
     rtol: float = 1e-6,
     seed: int = 0,
 ) -> StabilityResult:
     """Robust stability of the family's denominator, or of ``D D_c + N N_c`` with a controller.
 
+    ``controller`` is a :class:`~intervalsysid.interval.family.Controller` or a
+    python-control ``TransferFunction`` / ``StateSpace`` with one input and one output.
     In closed loop the characteristic family is affine in the joint coordinates ``(a, b)``
     (:func:`~intervalsysid.interval.family.closed_loop_polynomial`) and the margin scales
     both boxes together.  In open loop the numerator does not matter; a destabilising
@@ -395,6 +453,7 @@ def family_stability(
     >>> cl.robustly_stable, cl.destabilizing_member.characteristic.tolist()
     (False, [1.0, 0.5, -0.30000000000000004])
     """
+    controller = _siso_controller(as_controller(controller, family.dt))
     if controller is not None:
         poly = closed_loop_polynomial(family, controller)
     else:
