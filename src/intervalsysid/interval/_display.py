@@ -102,7 +102,7 @@ class Display:
     True
     >>> class Told(Display):
     ...     def summary(self):
-    ...         return "3 families\nwarning: none"
+    ...         return "3 families\\nwarning: none"
     >>> Told()._display_rows()
     [('', '3 families'), ('warning', 'none')]
     """

@@ -544,6 +544,21 @@ def default_frequency_grid(family: AffineFamily, n: int = 1000) -> NDArray[np.fl
     return grid
 
 
+def _phase_shift(
+    center: NDArray[np.complex128], shown: NDArray[np.bool_], initial_deg: float
+) -> float:
+    """The multiple of 360 that puts the first shown phase within 180 of ``initial_deg``.
+
+    The reference is the envelope's own: the centre member's phase unwrapped along the
+    whole grid, as :func:`frequency_envelope` computed it.
+    """
+    ref = np.degrees(_unwrapped_angle(center))
+    ok = np.flatnonzero(np.isfinite(ref) & shown)
+    if ok.size == 0:
+        return 0.0
+    return -360.0 * round((float(ref[ok[0]]) - initial_deg) / 360.0)
+
+
 def plot_envelope(
     envelope: Envelope,
     *,
@@ -557,6 +572,7 @@ def plot_envelope(
     figsize: tuple[float, float] = (8.0, 6.0),
     axes: Any = None,
     frequency_unit: str = "Hz",
+    initial_phase: float | None = None,
 ) -> Any:
     """Bode plot of the envelopes (Fig. 7 style), in a new figure or into given axes.
 
@@ -583,6 +599,13 @@ def plot_envelope(
         degrees).
     frequency_unit : {"Hz", "rad/s"}
         Unit of the frequency axis.
+    initial_phase : float, optional
+        Degrees: the phase band is moved by a multiple of 360 so that the box-centre
+        member's phase at the lowest plotted frequency lies within 180 of it (as
+        python-control's ``bode_plot(initial_phase=...)``).  Default: as computed (the
+        centre member's phase starting in (-180, 180]) in a new figure, and -180 (python-
+        control's default) when drawing into given axes, so that the band lands on a
+        ``bode_plot``'s curves.
 
     Returns
     -------
@@ -620,10 +643,14 @@ def plot_envelope(
     pos = f > 0
     up = np.where(envelope.unbounded, np.nan, envelope.magnitude_upper)
     lo = envelope.magnitude_lower
+    top = up[pos][np.isfinite(up[pos])]
+    # A lower envelope that reaches 0 (a numerator zero on the boundary) would stretch the
+    # log axis over hundreds of decades: the band stops ten decades below the top.
+    floor = 1e-10 * float(top.max()) if top.size and top.max() > 0 else 1e-300
     artists.append(
         ax.fill_between(
             x[pos],
-            np.maximum(lo[pos], 1e-300),
+            np.maximum(lo[pos], floor),
             up[pos],
             color="C0",
             alpha=0.25,
@@ -632,7 +659,7 @@ def plot_envelope(
         )
     )
     artists += ax.plot(x[pos], up[pos], color="C0", linewidth=0.8)
-    artists += ax.plot(x[pos], lo[pos], color="C0", linewidth=0.8)
+    artists += ax.plot(x[pos], np.where(lo >= floor, lo, np.nan)[pos], color="C0", linewidth=0.8)
     if additive_bound is not None:
         dg = np.broadcast_to(np.abs(np.asarray(additive_bound, dtype=float)), f.shape)
         artists += ax.plot(x[pos], (up + dg)[pos], "k-", linewidth=1.0, label="max|G| + |ΔG|")
@@ -670,19 +697,25 @@ def plot_envelope(
     ax.set_yscale("log")
     if phase and len(panels) > 1:
         axp = panels[1]
+        ph_lo, ph_hi = envelope.phase_lower_deg, envelope.phase_upper_deg
+        if initial_phase is None and fig is None:
+            initial_phase = -180.0  # python-control's bode_plot: the phase starts in [-360, 0]
+        if initial_phase is not None:
+            shift = _phase_shift(envelope.center_response, pos, float(initial_phase))
+            ph_lo, ph_hi = ph_lo + shift, ph_hi + shift
         artists.append(
             axp.fill_between(
                 x[pos],
-                envelope.phase_lower_deg[pos],
-                envelope.phase_upper_deg[pos],
+                ph_lo[pos],
+                ph_hi[pos],
                 color="C0",
                 alpha=0.25,
                 linewidth=0,
                 label="phase range",
             )
         )
-        artists += axp.plot(x[pos], envelope.phase_lower_deg[pos], color="C0", linewidth=0.8)
-        artists += axp.plot(x[pos], envelope.phase_upper_deg[pos], color="C0", linewidth=0.8)
+        artists += axp.plot(x[pos], ph_lo[pos], color="C0", linewidth=0.8)
+        artists += axp.plot(x[pos], ph_hi[pos], color="C0", linewidth=0.8)
         axp.set_xscale("log")
     if fig is None:
         return artists
