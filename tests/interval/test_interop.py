@@ -161,17 +161,24 @@ def test_omega_gives_the_grid_in_rad_per_s(family, envelope):
 
 
 # ---------------------------------------------------------------------------- given axes
-def test_plot_envelope_overlays_a_bode_plot(envelope):
-    tf = control.tf(list(NATIVE.numerator), list(NATIVE.denominator), 0.02)
+def test_plot_envelope_overlays_a_bode_plot(family, envelope):
+    num, den = family.member(*family.center())
+    centre = control.tf(list(num), list(den), family.dt)
     try:
-        cplt = control.bode_plot(tf, 2 * np.pi * GRID)
+        cplt = control.bode_plot(centre, 2 * np.pi * GRID)
         axes = cplt.axes[:, 0]
         artists = plot_envelope(envelope, axes=axes, frequency_unit="rad/s")
         assert all(a.axes in set(axes) for a in artists)
         band = next(a for a in artists if a.get_label() == "interval family")
         assert band.axes is axes[0]
         np.testing.assert_allclose(artists[1].get_xdata(), 2 * np.pi * GRID)
-        assert any(a.axes is axes[1] for a in artists)  # the phase panel too
+        # The phase band starts where python-control starts the phase: on the centre's curve.
+        bode_phase = axes[1].get_lines()[0].get_ydata()
+        lower, upper = (a.get_ydata() for a in axes[1].get_lines()[1:] if a in artists)
+        defined = np.isfinite(lower)
+        assert defined.sum() >= 4
+        assert np.all(lower[defined] <= bode_phase[defined] + 1e-9)
+        assert np.all(bode_phase[defined] <= upper[defined] + 1e-9)
     finally:
         plt.close("all")
 

@@ -22,8 +22,13 @@ orders do not overflow) and every result is mapped back; beyond a stated numeric
 analysis raises :class:`~intervalsysid.errors.InputError` instead of returning numbers (see
 ``docs/interval.md``, "Continuous families of high order").
 
-This subpackage depends only on numpy, scipy and matplotlib (python-control only inside
-:func:`to_control`) and on :class:`intervalsysid.errors.InputError`.
+* python-control both ways (:mod:`.interop`): its systems as controllers
+  (:func:`controller_from_control`; :func:`analyze_family` converts them itself), envelopes
+  as FRDs (:meth:`Envelope.to_frd`), members as systems (:func:`to_control`); grids in rad/s
+  (``omega=``) wherever Hz (``frequency_hz=``) is taken; every figure draws into given axes.
+
+This subpackage depends only on numpy, scipy and matplotlib (python-control only when one of
+its objects is converted or made) and on :class:`intervalsysid.errors.InputError`.
 """
 
 from intervalsysid.interval.analysis import FamilyAnalysis, analyze_family
@@ -44,6 +49,7 @@ from intervalsysid.interval.family import (
     load_family,
     to_control,
 )
+from intervalsysid.interval.interop import controller_from_control
 from intervalsysid.interval.mimo import AffineMatrixPolynomial, MIMOController, MIMOFamily
 from intervalsysid.interval.mimo_analysis import (
     MIMOFamilyAnalysis,
@@ -113,6 +119,7 @@ __all__ = [
     "closed_loop_matrix",
     "closed_loop_polynomial",
     "closed_loop_roots",
+    "controller_from_control",
     "crossing_scale",
     "default_frequency_grid",
     "edge_enumeration_envelope",
