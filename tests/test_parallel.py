@@ -119,7 +119,14 @@ def test_stop_pool_ends_the_workers_without_waiting_for_their_work():
     procs = list(pool._processes.values())
     stop_pool(pool)
     assert procs and not any(p.is_alive() for p in procs)
+    # The queued task never runs: cancelled, or, if the pool had already handed it to the
+    # worker's queue (under load it may have), failed by the pool's manager as the worker
+    # dies, which happens in the manager's thread a moment later: wait for that state.
+    from concurrent.futures import wait
+
+    wait([queued], timeout=60)
     assert queued.cancelled() or queued.done()
+    assert queued.cancelled() or queued.exception() is not None
 
 
 def test_a_run_on_two_workers_gives_the_serial_families_and_analyses(noisy_minimast, minimast_run):
