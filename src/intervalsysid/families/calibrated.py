@@ -3,7 +3,7 @@
 The paper's families are per-frequency sensitivities of an exact fit; they say nothing of
 how far the identified model may be from the system.  The bootstrap draws ``p*_b`` of
 :mod:`intervalsysid.identify.bootstrap` do: their spread around ``p0`` estimates the
-spread of ``p0`` around the system's ``p``.  The calibrated family is
+spread of ``p0`` around the system's ``p``.  The calibrated family is::
 
     p0 + U_d b (denominator), n0 + U_n a (numerator),
     |b_i| <= k s_i,   |a_j| <= k t_j,
