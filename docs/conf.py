@@ -24,6 +24,7 @@ their inventories).
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 import os
@@ -185,7 +186,7 @@ def write_module_pages() -> list[str]:
             "",
         ]
         if new:
-            lines += [".. autosummary::", "   :toctree: ../generated", ""]
+            lines += [".. autosummary::", "   :toctree: ../generated", "   :nosignatures:", ""]
             lines += [f"   {n}" for n in new]
             lines.append("")
         if elsewhere:
@@ -356,6 +357,40 @@ def _click_docstrings(app, what, name, obj, options, lines):
     lines[:] = out
 
 
+RST_SPECIAL = re.compile(r"([\\*`|_])")
+
+
+OPTION = re.compile(r"(--[a-z][\w-]*)")
+
+
+def _rst_text(text: str) -> str:
+    """Plain text in reST: ``|Delta G|`` is not a substitution, ``*`` not emphasis, and a
+    command-line option is a literal (not "--" turned into a dash)."""
+    parts = OPTION.split(text)
+    return "".join(
+        f"``{part}``" if i % 2 else RST_SPECIAL.sub(r"\\\1", part) for i, part in enumerate(parts)
+    )
+
+
+def _settings_fields(app, what, name, obj, options, lines):
+    """A settings dataclass's fields with their help texts (the command line's ``--help``)
+    and defaults: the docstrings say "every field's meaning is its help text"."""
+    if what != "class" or not dataclasses.is_dataclass(obj):
+        return
+    documented = [f for f in dataclasses.fields(obj) if "help" in f.metadata]
+    if not documented:
+        return
+    lines += ["", ".. rubric:: Fields", ""]
+    for f in documented:
+        if f.default is not dataclasses.MISSING:
+            term = f"``{f.name}`` = ``{f.default!r}``"
+        elif f.default_factory is not dataclasses.MISSING:
+            term = f"``{f.name}`` = ``{f.default_factory()!r}``"
+        else:
+            term = f"``{f.name}`` (required)"
+        lines += [term, "   " + _rst_text(str(f.metadata["help"])), ""]
+
+
 def setup(app):
     from pygments.lexers import JavascriptLexer
 
@@ -365,5 +400,6 @@ def setup(app):
     app.add_lexer("json", JavascriptLexer)
     app.connect("source-read", _html_anchors_as_targets)
     app.connect("autodoc-process-docstring", _click_docstrings)
+    app.connect("autodoc-process-docstring", _settings_fields, priority=600)  # after numpydoc
     app.connect("builder-inited", _check_flat_page)
     app.connect("missing-reference", _resolve_alias)
