@@ -153,29 +153,40 @@ def _role(obj: object) -> str:
     return "obj"
 
 
-def write_module_pages() -> list[str]:
-    """Write ``api/modules/<module>.rst`` for every public module; returns the names."""
+def _assign_names(modules: list[str]) -> dict[str, tuple[list[str], list[tuple[str, object]]]]:
+    """Per module: the names documented there, and the exported objects documented elsewhere.
+
+    The flat API first, then the modules in order (a package before its modules): an object
+    is documented at the first name it has.  A function named as a module beside it
+    (``identify.era``, the function, and ``identify.era``, the module) is documented in that
+    module (``identify.era.era``): the two would have the same name.
+    """
     for name in _flat_names():
         obj = getattr(intervalsysid, name)
         DOCUMENTED[_key("intervalsysid", name, obj)] = f"intervalsysid.{name}"
-    MODULE_PAGES.mkdir(parents=True, exist_ok=True)
-    written = []
-    modules = public_modules()
+    plan: dict[str, tuple[list[str], list[tuple[str, object]]]] = {}
     for modname in modules:
         mod = importlib.import_module(modname)
-        new, elsewhere = [], []
+        new: list[str] = []
+        elsewhere: list[tuple[str, object]] = []
         for name in getattr(mod, "__all__", []):
             obj = getattr(mod, name)
             key = _key(modname, name, obj)
-            if f"{modname}.{name}" in modules:
-                # A function named as a module beside it (identify.era, the function, and
-                # identify.era, the module): documented in that module, under era.era.
-                continue
-            if key in DOCUMENTED:
-                elsewhere.append((name, DOCUMENTED[key], _role(obj)))
+            if key in DOCUMENTED or f"{modname}.{name}" in modules:
+                elsewhere.append((name, obj))
             else:
                 DOCUMENTED[key] = f"{modname}.{name}"
                 new.append(name)
+        plan[modname] = (new, elsewhere)
+    return plan
+
+
+def write_module_pages() -> list[str]:
+    """Write ``api/modules/<module>.rst`` for every public module; returns the names."""
+    MODULE_PAGES.mkdir(parents=True, exist_ok=True)
+    modules = public_modules()
+    plan = _assign_names(modules)
+    for modname, (new, elsewhere) in plan.items():
         lines = [
             modname,
             "=" * len(modname),
@@ -196,15 +207,17 @@ def write_module_pages() -> list[str]:
                 "Documented under the name given:",
                 "",
             ]
-            lines += [f"- ``{n}``: :{role}:`~{target}`" for n, target, role in elsewhere]
+            for name, obj in elsewhere:
+                target = DOCUMENTED.get(_key(modname, name, obj))
+                where = f":{_role(obj)}:`{target}`" if target else "not in any module's __all__"
+                lines.append(f"- ``{name}``: {where}")
             lines.append("")
         text = "\n".join(lines)
         page = MODULE_PAGES / f"{modname}.rst"
         if not page.exists() or page.read_text() != text:  # keep incremental builds quiet
             page.write_text(text)
-        written.append(modname)
     for stale in MODULE_PAGES.glob("*.rst"):
-        if stale.stem not in written:
+        if stale.stem not in plan:
             stale.unlink()
     # Stubs of names no longer documented (renamed, moved) would be orphan pages.
     for stale in (API / "generated").glob("*.rst"):
@@ -212,7 +225,7 @@ def write_module_pages() -> list[str]:
             tuple(f"{name}." for name in DOCUMENTED.values())
         ):
             stale.unlink()
-    return written
+    return list(plan)
 
 
 write_module_pages()

@@ -6,7 +6,7 @@ The calibrated family is sized from a bootstrap of the identification so that it
 the system's parameters with a stated probability (95 % by default).  Whether it does can
 only be measured where the system is known: on the Mini-Mast benchmark, over many seeded
 records.  The published study (:doc:`/calibration`, "Calibration curve") ran 100 seeds at
-two noise levels; this example runs **6 seeds** with the same settings, to show how the
+two noise levels; this example runs **5 seeds** with the same settings, to show how the
 curve is measured, and then draws the published curve.
 
 What an engineer learns here: what "95 %" means for a calibrated family, how one
@@ -37,7 +37,7 @@ from intervalsysid.families.continuous import continuous_parameters
 from intervalsysid.report.figures import calibration_curve_figure
 
 LEVELS = [0.8, 0.9, 0.95, 0.99]
-SEEDS = range(6)
+SEEDS = range(5)
 
 actual = minimast.actual_system()
 truth = {
@@ -72,7 +72,7 @@ print(f"the actual parameters' ratio: {truth_ratio:.3f}")
 # --------------------------------
 # Per seed, a new record, a new bootstrap (seeded by the seed), and the two ratios per
 # family.  The delivered coverage at each level is the share of runs inside, with its
-# Monte Carlo standard error ``sqrt(c (1 - c) / n)``: with 6 runs that is 10 to 20 points,
+# Monte Carlo standard error ``sqrt(c (1 - c) / n)``: with 5 runs that is up to 22 points,
 # so the curve below says how the study works, not how well the family is calibrated.
 truth_ratios = {name: [] for name in truth}
 run_ratios = {name: [] for name in truth}
@@ -100,12 +100,12 @@ for name, curve in small.items():
     print(f"{name} ({curve['runs']} runs): {shares}")
 
 # %%
-# The 6 seeds beside the published study (100 seeds at the default noise and at three
+# The 5 seeds beside the published study (100 seeds at the default noise and at three
 # times it).  Bars are +-1.96 standard errors; the short horizontal marks are what the
 # finite-sample rank of 40 ratios promises, 97.6 % at most: 0.99 cannot be promised with
 # 40 double-bootstrap draws.
 published = minimast.calibration_curve_study()
-fig_curve = calibration_curve_figure({"6 seeds (this page)": small, **published})
+fig_curve = calibration_curve_figure({"5 seeds (this page)": small, **published})
 
 # %%
 # What the published study found: the stated level is delivered at 80 % and 90 %; at
