@@ -96,7 +96,6 @@ myst_dmath_double_inline = True
 # -- API reference (autodoc, autosummary, numpydoc) ---------------------------------------
 
 autosummary_generate = True
-autosummary_imported_members = True
 autodoc_typehints = "none"  # numpydoc's Parameters sections give the types
 autodoc_member_order = "bysource"
 numpydoc_show_class_members = False
