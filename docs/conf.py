@@ -78,11 +78,11 @@ exclude_patterns = [
     "examples",
     "figures",
 ]
-# Only these warnings are left out, each for a stated reason (the build runs with -W):
-suppress_warnings = [
-    # The README's quick start is included in getting-started.md; its headings are
-    # rendered there, and MyST warns about included headings whose level it cannot check.
-]
+# No warning is suppressed (the build runs with -W).  What would warn is handled where it
+# arises, each with its reason: setup() below (schematic JSON blocks, click's \b
+# paragraphs, the HTML anchors of docs/method.md) and the gallery's scraper named by its
+# qualified name (a function in the configuration cannot be cached).
+suppress_warnings: list[str] = []
 
 # -- Markdown (MyST) ----------------------------------------------------------------------
 
