@@ -66,9 +66,18 @@ def test_structure1_box_holds_unstable_members_and_structure2_does_not(run):
     assert any("discrete_structure1 is not robustly stable" in w for w in run.warnings)
 
 
-def test_result_json_carries_the_analysis(run_cli, tmp_path):
-    assert run_cli("demo", "minimast", "--out", tmp_path / "d", "-q").code == 0
-    rec = json.loads((tmp_path / "d" / "result.json").read_text())
+@pytest.fixture(scope="module")
+def demo_result(tmp_path_factory):
+    """The demo's result.json (default settings; no figures: these tests read the record)."""
+    from intervalsysid.cli import main
+
+    out = tmp_path_factory.mktemp("demo") / "d"
+    assert main(["demo", "minimast", "--out", str(out), "-q", "--figures", "none"]) == 0
+    return out / "result.json"
+
+
+def test_result_json_carries_the_analysis(demo_result):
+    rec = json.loads(demo_result.read_text())
     assert sorted(rec["analysis"]) == sorted(rec["families"])
     a = rec["analysis"]["discrete_structure2"]
     assert set(a) == {"envelope", "root_clusters", "stability"}
@@ -76,9 +85,8 @@ def test_result_json_carries_the_analysis(run_cli, tmp_path):
     assert a["stability"]["robustly_stable"] is True
 
 
-def test_analyze_command(run_cli, tmp_path):
-    assert run_cli("demo", "minimast", "--out", tmp_path / "d", "-q").code == 0
-    res = tmp_path / "d" / "result.json"
+def test_analyze_command(run_cli, demo_result, tmp_path):
+    res = demo_result
     r = run_cli(
         "analyze",
         res,

@@ -169,6 +169,8 @@ def test_run_writes_the_whole_record(run_cli, demo_csv, tmp_path):
         "0.6:1.0,4.2:4.5,5.9:6.4",
         "--bound",
         "5e-8",
+        "--figures",
+        "none",  # the record is checked here; the demo's test checks the figures
         "--out",
         out,
     )
@@ -220,6 +222,8 @@ def test_run_with_automatic_ranges_and_levy(run_cli, demo_csv, tmp_path):
         "--out",
         tmp_path / "a",
         "-q",
+        "--figures",
+        "none",
     )
     assert r.code == 0, r.err
     rec = json.loads((tmp_path / "a" / "result.json").read_text())

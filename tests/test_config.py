@@ -27,8 +27,20 @@ def test_toml_then_command_line_precedence(run_cli, demo_csv, tmp_path):
         f'data = "{demo_csv}"\norder = 4\nnum-degree = 3\nweighting = "levy"\n'
         "ranges = [[0.6, 1.0], [4.2, 4.5]]\nbound = 6e-8\n"
     )
+    # --figures none: this test reads the record (how to write is not a setting either).
     r = run_cli(
-        "run", "--config", cfg, "--order", "6", "--num-degree", "5", "--out", tmp_path / "o", "-q"
+        "run",
+        "--config",
+        cfg,
+        "--order",
+        "6",
+        "--num-degree",
+        "5",
+        "--out",
+        tmp_path / "o",
+        "-q",
+        "--figures",
+        "none",
     )
     assert r.code == 0, r.err
     rec = json.loads((tmp_path / "o" / "result.json").read_text())
@@ -46,9 +58,12 @@ def test_toml_then_command_line_precedence(run_cli, demo_csv, tmp_path):
 def test_settings_file_of_a_run_repeats_it(run_cli, demo_csv, tmp_path):
     # A small double bootstrap (the default rule, fewer redraws): every setting goes to the file.
     small = ("--bootstrap", "20", "--calibration-draws", "10", "--inner-bootstrap", "3")
-    r = run_cli("run", demo_csv, "--order", "6", *small, "--out", tmp_path / "a", "-q")
+    quick = ("-q", "--figures", "none")  # the records are compared, not the figures
+    r = run_cli("run", demo_csv, "--order", "6", *small, "--out", tmp_path / "a", *quick)
     assert r.code == 0, r.err
-    r = run_cli("run", "--config", tmp_path / "a" / "settings.toml", "--out", tmp_path / "b", "-q")
+    r = run_cli(
+        "run", "--config", tmp_path / "a" / "settings.toml", "--out", tmp_path / "b", *quick
+    )
     assert r.code == 0, r.err
     a = json.loads((tmp_path / "a" / "result.json").read_text())
     b = json.loads((tmp_path / "b" / "result.json").read_text())

@@ -19,7 +19,8 @@ def test_jsonable_conventions():
 
 
 def test_demo_result_has_the_documented_fields(run_cli, tmp_path):
-    assert run_cli("demo", "minimast", "--out", tmp_path / "a", "-q").code == 0
+    # The record's fields (the figures are checked by the report's tests).
+    assert run_cli("demo", "minimast", "--out", tmp_path / "a", "-q", "--figures", "none").code == 0
     rec = json.loads((tmp_path / "a" / "result.json").read_text())
     for key in (
         "schema",

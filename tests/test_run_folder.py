@@ -30,7 +30,9 @@ def _folder(path):
 
 def test_write_run_from_python_is_what_run_writes(run_cli, record_csv, tmp_path):
     args = ["--order", "6", "--ranges", "0.6:1.0,4.2:4.5", "--bound", "5e-8", "--bootstrap", "20"]
-    r = run_cli("run", record_csv, *args, "--calibration", "loo", "--out", tmp_path / "cli", "-q")
+    # No figures on either side: the demo's test below compares folders with their figures.
+    out = ("--out", tmp_path / "cli", "-q", "--figures", "none")
+    r = run_cli("run", record_csv, *args, "--calibration", "loo", *out)
     assert r.code == 0, r.err
     data = isd.DataSettings(str(record_csv))
     ident = isd.IdentifySettings(6)
@@ -38,7 +40,7 @@ def test_write_run_from_python_is_what_run_writes(run_cli, record_csv, tmp_path)
         ranges=((0.6, 1.0), (4.2, 4.5)), bound=5e-8, bootstrap=20, calibration="loo"
     )
     result = isd.quantify(data.load(), ident, unc)
-    write_run(tmp_path / "py", result, RunSettings(ident, unc, data=data))
+    write_run(tmp_path / "py", result, RunSettings(ident, unc, data=data), figures="none")
     assert _folder(tmp_path / "py") == _folder(tmp_path / "cli")
 
 
