@@ -87,6 +87,9 @@ def test_a_multi_trace_response_needs_a_trace():
 def test_quantify_around_a_state_space_gives_the_native_numbers(data, native):
     given = quantify(data, unc=UNC, nominal=native.nominal.to_statespace(), analyze=False)
     assert given.nominal.origin == "python-control" and given.nominal.okid is None
+    from intervalsysid.record import nominal_record
+
+    assert nominal_record(given.nominal)["origin"] == "python-control"  # and in result.json
     np.testing.assert_array_equal(given.nominal.parameters(), native.nominal.parameters())
     np.testing.assert_array_equal(given.spectrum.g_e, native.spectrum.g_e)
     np.testing.assert_array_equal(given.selection.indices, native.selection.indices)

@@ -112,6 +112,7 @@ def nominal_record(model: NominalModel) -> dict[str, Any]:
     num: Any = model.num[0, 0] if model.is_siso else model.num
     ft = model.feedthrough
     return {
+        "origin": model.origin,
         "order": model.order,
         "num_degree": model.num_degree,
         "dt": model.dt,

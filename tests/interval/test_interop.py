@@ -160,6 +160,45 @@ def test_omega_gives_the_grid_in_rad_per_s(family, envelope):
         frequency_envelope(family)
 
 
+def test_omega_wherever_frequencies_in_hz_are_taken(family):
+    # Members, boundary points, the MIMO family and its check of a response, the bound.
+    from intervalsysid.families.bound import NonparametricBound
+    from intervalsysid.interval.mimo_analysis import response_inside
+
+    w = 2 * np.pi * GRID
+    a, b = family.center()
+    np.testing.assert_array_equal(family.points(omega=w), family.points(GRID))
+    np.testing.assert_array_equal(
+        family.frequency_response(a, b, omega=w), family.frequency_response(a, b, GRID)
+    )
+    mimo = mimo_example()  # dt = 0.1 s: up to 5 Hz
+    am, bm = mimo.center()
+    fm = np.array([0.1, 1.0, 4.5])
+    g = mimo.frequency_response(am, bm, fm)
+    np.testing.assert_array_equal(mimo.frequency_response(am, bm, omega=2 * np.pi * fm), g)
+    inside, lower, _ = response_inside(mimo, None, g, omega=2 * np.pi * fm)
+    assert inside.all() and np.array_equal(lower, response_inside(mimo, fm, g)[1])
+    # A weight W(z) = 1e-7 / (z - 0.5): a magnitude that changes with frequency.
+    bound = NonparametricBound(
+        kind="weight",
+        value=None,
+        num=np.array([1e-7]),
+        den=np.array([1.0, -0.5]),
+        num_s=None,
+        den_s=None,
+        dt=family.dt,
+        rule="test",
+        coverage_target=1.0,
+        must_cover_hz=GRID,
+    )
+    assert np.ptp(bound.magnitude(GRID)) > 0
+    np.testing.assert_array_equal(bound.magnitude(omega=w), bound.magnitude(GRID))
+    with pytest.raises(InputError, match="points got both frequency_hz and omega"):
+        family.points(GRID, w)
+    with pytest.raises(InputError, match="needs frequencies: give frequency_hz"):
+        family.frequency_response(a, b)
+
+
 # ---------------------------------------------------------------------------- given axes
 def test_plot_envelope_overlays_a_bode_plot(family, envelope):
     num, den = family.member(*family.center())

@@ -96,9 +96,13 @@ class NonparametricBound(Display):
     uncovered_hz: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False)
     above_nominal_fraction: float = 0.0
 
-    def magnitude(self, frequency_hz: ArrayLike) -> NDArray[np.float64]:
-        """``|Delta G|`` at the given frequencies (Hz)."""
-        f = np.asarray(frequency_hz, dtype=float)
+    def magnitude(
+        self, frequency_hz: ArrayLike | None = None, omega: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """``|Delta G|`` at the given frequencies (Hz, or ``omega`` in rad/s)."""
+        from ..interval.family import grid_hz
+
+        f = grid_hz(frequency_hz, omega, "the bound's magnitude")
         if self.kind == "constant":
             assert self.value is not None
             return np.full(f.shape, float(self.value))

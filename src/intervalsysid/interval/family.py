@@ -41,6 +41,7 @@ __all__ = [
     "Controller",
     "Domain",
     "closed_loop_polynomial",
+    "grid_hz",
     "load_controller",
     "load_family",
     "to_control",
@@ -446,6 +447,29 @@ def _effective_degree(poly: AffinePolynomial) -> int:
     return -1 if idx.size == 0 else int(poly.degree - idx[0])
 
 
+def grid_hz(
+    frequency_hz: ArrayLike | None, omega: ArrayLike | None, where: str = "the call"
+) -> NDArray[np.float64]:
+    """A frequency grid in Hz from ``frequency_hz`` (Hz, kept as given) or ``omega`` (rad/s).
+
+    Exactly one of them (InputError otherwise, naming ``where``).
+
+    Examples
+    --------
+    >>> grid_hz(None, [np.pi]).tolist(), float(grid_hz(0.5, None))
+    ([0.5], 0.5)
+    """
+    if omega is None:
+        if frequency_hz is None:
+            raise InputError(f"{where} needs frequencies: give frequency_hz (Hz) or omega (rad/s)")
+        return np.asarray(frequency_hz, dtype=float)
+    from .interop import frequency_hz_of
+
+    f = frequency_hz_of(frequency_hz, omega, where)
+    assert f is not None
+    return f
+
+
 @dataclass(frozen=True, eq=False, repr=False)
 class AffineFamily(Display):
     """An interval family ``G = N(x, a) / D(x, b)`` with independent boxes for ``a`` and ``b``.
@@ -551,9 +575,14 @@ class AffineFamily(Display):
         """``(k_numerator, k_denominator)``."""
         return self.numerator.n_params, self.denominator.n_params
 
-    def points(self, frequency_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Boundary points at the frequencies: ``exp(j 2 pi f dt)`` for z, ``j 2 pi f`` for s."""
-        f = np.asarray(frequency_hz, dtype=float)
+    def points(
+        self, frequency_hz: ArrayLike | None = None, omega: ArrayLike | None = None
+    ) -> NDArray[np.complex128]:
+        """Boundary points at the frequencies: ``exp(j 2 pi f dt)`` for z, ``j 2 pi f`` for s.
+
+        The frequencies in Hz (``frequency_hz``) or in rad/s (``omega``), one of them.
+        """
+        f = grid_hz(frequency_hz, omega, "points")
         if self.domain == "z":
             assert self.dt is not None
             z = np.exp(2j * np.pi * f * self.dt)
@@ -571,17 +600,21 @@ class AffineFamily(Display):
         return self.numerator.center, self.denominator.center
 
     def frequency_response(
-        self, a: ArrayLike, b: ArrayLike, frequency_hz: ArrayLike
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        frequency_hz: ArrayLike | None = None,
+        omega: ArrayLike | None = None,
     ) -> NDArray[np.complex128]:
         """Frequency response of one member (or a stack of members) on the grid.
 
-        For ``"s"`` both polynomials are evaluated in ``s / w0`` (frequency scaling with the
-        family's ``w0``, see :mod:`._scaling`): the same quotient, without overflow for high
-        orders.
+        The grid in Hz (``frequency_hz``) or in rad/s (``omega``).  For ``"s"`` both
+        polynomials are evaluated in ``s / w0`` (frequency scaling with the family's ``w0``,
+        see :mod:`._scaling`): the same quotient, without overflow for high orders.
         """
         fam, w0 = frequency_scaled(self)
         num, den = fam.member(a, b)
-        x = self.points(frequency_hz) / w0
+        x = self.points(grid_hz(frequency_hz, omega, "frequency_response")) / w0
         radius = float(np.max(np.abs(x), initial=0.0))
         # Bound every member's terms by the largest coefficient moduli over the members.
         bounds = [AffinePolynomial(np.abs(np.atleast_2d(c)).max(axis=0)) for c in (num, den)]

@@ -656,9 +656,12 @@ class MIMOFamily(Display):
             self.domain, self.dt, self.numerator.entry(i, j), self.denominator, name
         )
 
-    def points(self, frequency_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Boundary points at the frequencies: ``exp(j 2 pi f dt)`` for z, ``j 2 pi f`` for s."""
-        return self.entry(0, 0).points(frequency_hz)
+    def points(
+        self, frequency_hz: ArrayLike | None = None, omega: ArrayLike | None = None
+    ) -> NDArray[np.complex128]:
+        """Boundary points at the frequencies (Hz, or ``omega`` in rad/s): ``exp(j 2 pi f dt)``
+        for z, ``j 2 pi f`` for s."""
+        return self.entry(0, 0).points(frequency_hz, omega)
 
     def center(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Coordinates of the box centre ``(a_c, b_c)``."""
@@ -669,16 +672,21 @@ class MIMOFamily(Display):
         return self.numerator.coefficients(a), self.denominator.coefficients(b)
 
     def frequency_response(
-        self, a: ArrayLike, b: ArrayLike, frequency_hz: ArrayLike
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        frequency_hz: ArrayLike | None = None,
+        omega: ArrayLike | None = None,
     ) -> NDArray[np.complex128]:
         """Frequency response of one member (or a stack), shape ``(..., F, q, r)``.
 
-        For ``"s"`` both polynomials are evaluated in ``s / w0`` (the frequency scaling of
-        the SISO family), which changes no quotient.
+        The grid in Hz (``frequency_hz``) or rad/s (``omega``).  For ``"s"`` both polynomials
+        are evaluated in ``s / w0`` (the frequency scaling of the SISO family), which changes
+        no quotient.
         """
         fam, w0 = frequency_scaled_mimo(self)
         num, den = fam.member(a, b)
-        x = self.points(frequency_hz) / w0
+        x = self.points(frequency_hz, omega) / w0
         radius = float(np.max(np.abs(x), initial=0.0))
         bounds = [
             AffinePolynomial(np.abs(num.reshape(-1, num.shape[-1])).max(axis=0)),

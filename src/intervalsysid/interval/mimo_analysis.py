@@ -57,7 +57,7 @@ from intervalsysid.interval.envelope import (
     default_frequency_grid,
     frequency_envelope,
 )
-from intervalsysid.interval.family import AffineFamily, AffinePolynomial
+from intervalsysid.interval.family import AffineFamily, AffinePolynomial, grid_hz
 from intervalsysid.interval.interop import frequency_hz_of
 from intervalsysid.interval.mimo import (
     AffineMatrixPolynomial,
@@ -805,10 +805,12 @@ def widened(envelope: Any, bound: float) -> tuple[NDArray[np.float64], NDArray[n
 
 def response_inside(
     family: MIMOFamily,
-    frequency_hz: ArrayLike,
+    frequency_hz: ArrayLike | None,
     response: ArrayLike,
     bound: ArrayLike | None = None,
     envelopes: Any = None,
+    *,
+    omega: ArrayLike | None = None,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """Where ``|response|`` lies in each channel's envelope widened by its bound.
 
@@ -822,6 +824,8 @@ def response_inside(
         ``(q, r)`` (or one number); default the family's own (0 without one).
     envelopes : optional
         :func:`channel_envelopes` of the family on the same grid, if already computed.
+    omega : array_like, optional
+        The grid in rad/s instead (``frequency_hz`` None).
 
     Returns
     -------
@@ -841,7 +845,7 @@ def response_inside(
     True
     """
     q, r = family.shape
-    f = np.asarray(frequency_hz, dtype=float)
+    f = np.atleast_1d(grid_hz(frequency_hz, omega, "response_inside"))
     if bound is None:
         bound = family.bound_matrix if family.bound_matrix is not None else 0.0
     b = np.broadcast_to(np.asarray(bound, dtype=float), (q, r))
