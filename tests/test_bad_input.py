@@ -88,6 +88,33 @@ class Files:
         write_csv(p, IOData(u=u, y=y, dt=0.02))
         return p
 
+    def uff(self, name: str, *records: tuple[str, int, float]) -> Path:
+        """A UFF file of data-set 58 time records ``(ID line 1, samples, dt)``, by pyuff."""
+        import pyuff
+
+        p = self.root / name
+        rng = np.random.default_rng(2)
+        sets = [
+            pyuff.prepare_58(
+                binary=0,
+                id1=rid,
+                func_type=1,
+                rsp_node=k + 1,
+                rsp_dir=3,
+                ref_node=1,
+                ref_dir=3,
+                data=rng.standard_normal(n),
+                x=np.arange(n) * dt,
+                abscissa_spacing=1,
+                abscissa_spec_data_type=17,
+                ordinate_spec_data_type=12,
+                orddenom_spec_data_type=13,
+            )
+            for k, (rid, n, dt) in enumerate(records)
+        ]
+        pyuff.UFF(str(p)).write_sets(sets, mode="add")
+        return p
+
     def npz(self, name: str, **arrays: np.ndarray) -> Path:
         p = self.root / name
         np.savez(p, **arrays)
@@ -175,6 +202,48 @@ CASES = [
         "is a directory",
     ),
     Case("empty file", lambda f: ["identify", f.text("e.csv", ""), "--order", "2"], "is empty"),
+    Case(
+        "UFF record name not in the file",
+        lambda f: [
+            "identify",
+            f.uff("lab.uff", ("force", 200, 0.01), ("acc", 200, 0.01)),
+            "--input",
+            "force",
+            "--output",
+            "accel",
+            "--order",
+            "2",
+        ],
+        "no record named 'accel' in 'lab.uff' for the output",
+    ),
+    Case(
+        "UFF records of different rates",
+        lambda f: [
+            "identify",
+            f.uff("rates.uff", ("force", 200, 0.01), ("acc", 200, 0.005)),
+            "--input",
+            "force",
+            "--output",
+            "acc",
+            "--order",
+            "2",
+        ],
+        "have different sampling periods",
+    ),
+    Case(
+        "UFF records of different lengths",
+        lambda f: [
+            "identify",
+            f.uff("lengths.uff", ("force", 200, 0.01), ("acc", 180, 0.01)),
+            "--input",
+            "1",
+            "--output",
+            "2",
+            "--order",
+            "2",
+        ],
+        "have different lengths (1 'force': 200, 2 'acc': 180 samples)",
+    ),
     Case(
         "header only",
         lambda f: ["identify", f.text("h.csv", "t,u,y\n"), "--order", "2"],

@@ -484,7 +484,7 @@ def _text_encoding(p: Path) -> str:
     except PermissionError as exc:
         raise InputError(f"cannot read '{p}': permission denied") from exc
     if b"\x00" in head:
-        raise InputError(f"'{p.name}' is not a text file: give a CSV file, .npz or .mat")
+        raise InputError(f"'{p.name}' is not a text file: give a CSV file, .npz, .mat or .uff/.unv")
     try:
         # A head cut inside a character is fine; the end of a whole file is not.
         codecs.getincrementaldecoder("utf-8")().decode(head, final=len(head) < MAX_LINE_BYTES)
