@@ -120,6 +120,12 @@ def test_orders_command_and_run_with_auto_order(run_cli, tmp_path):
     r = run_cli("orders", data, "--dt", "0.02", "--orders", "2:16", "--out", tmp_path / "o")
     assert r.code == 0, r.err
     rec = json.loads((tmp_path / "o" / "orders.json").read_text())
+    from intervalsysid.schemas import validate
+
+    validate("orders", rec)
+    validate("manifest", json.loads((tmp_path / "o" / ".intervalsysid").read_text()))
+    with pytest.raises(InputError, match="'suggested_order' is a required property"):
+        validate("orders", {k: v for k, v in rec.items() if k != "suggested_order"})
     assert rec["schema"] == "intervalsysid.orders/1" and rec["suggested_order"] == 6
     assert set(rec["poles"]) == {str(m) for m in range(2, 17, 2)}
     assert (tmp_path / "o" / "stabilization.svg").stat().st_size > 0

@@ -208,6 +208,9 @@ def test_partial_folders_of_killed_runs_are_removed_and_only_those(tmp_path):
     stale = tmp_path / ".out.partial-dead1"
     stale.mkdir()
     outputs._write_manifest(stale, {"state": "partial", "target": "out"})
+    from intervalsysid.schemas import validate
+
+    validate("manifest", json.loads((stale / outputs.MANIFEST).read_text()))
     (stale / "result.json").write_text("half")
     empty = tmp_path / ".out.partial-dead2"  # killed right after mkdtemp
     empty.mkdir()

@@ -193,3 +193,4 @@ def test_the_documented_keys_are_the_schema_keys() -> None:
         | set(a_defs["mimo_analysis"]["properties"])
     )
     assert _table_keys("### `analysis.json`")[""] == documented
+    assert _table_keys("### `orders.json`")[""] == set(schemas.schema("orders")["properties"])

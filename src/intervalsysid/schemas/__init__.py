@@ -7,7 +7,9 @@ The schemas ship with the package, beside this module, one file per kind:
 - ``family``: a family file (``families/NAME.json``, or one entry of ``families`` in
   ``result.json``), SISO or MIMO (``docs/interval.md``);
 - ``controller``: a controller file for ``analyze --controller``, SISO or MIMO;
-- ``analysis``: ``analysis.json`` of ``analyze``.
+- ``analysis``: ``analysis.json`` of ``analyze``;
+- ``orders``: ``orders.json`` of ``orders`` (the stabilisation diagram);
+- ``manifest``: the ``.intervalsysid`` file of every output folder (``docs/reliability.md``).
 
 ``common.schema.json`` holds the shared definitions (complex pairs, ranges, provenance).
 Each schema's ``$id`` is its address in the repository; the files refer to each other by
@@ -30,7 +32,7 @@ from ..errors import InputError
 
 __all__ = ["KINDS", "schema", "validate", "validator"]
 
-KINDS = ("result", "family", "controller", "analysis")
+KINDS = ("result", "family", "controller", "analysis", "orders", "manifest")
 """The documents that have a schema."""
 
 _FILES = (*KINDS, "common")
