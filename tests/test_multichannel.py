@@ -155,6 +155,8 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     validate("result", rec)
     for family_file in (outs[0] / "families").iterdir():
         validate("family", json.loads(family_file.read_text()))
+    validate("channel_summary", json.loads((outs[0] / "channel_summary.json").read_text()))
+    validate("manifest", json.loads((outs[0] / ".intervalsysid").read_text()))
     assert rec["channels"]["outputs"] == ["a1", "a2", "a3"]
     assert len(rec["bound"]["value"]) == 3
     assert "discrete_calibrated" in rec["families"]

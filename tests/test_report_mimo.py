@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import json
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import replace
@@ -63,7 +64,13 @@ def test_the_figures_are_valid_png_and_svg(folder: Path) -> None:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
         root = ET.parse(svg).getroot()
         assert root.tag.endswith("svg"), name
-    assert (folder / "channel_summary.json").exists()
+    from intervalsysid.schemas import validate
+
+    summary = json.loads((folder / "channel_summary.json").read_text())
+    validate("channel_summary", summary)
+    with pytest.raises(InputError, match="'coverage' is a required property"):
+        summary["channels"][0].pop("coverage")
+        validate("channel_summary", summary)
 
 
 def test_the_report_escapes_every_channel_name(folder: Path) -> None:

@@ -9,7 +9,8 @@ The schemas ship with the package, beside this module, one file per kind:
 - ``controller``: a controller file for ``analyze --controller``, SISO or MIMO;
 - ``analysis``: ``analysis.json`` of ``analyze``;
 - ``orders``: ``orders.json`` of ``orders`` (the stabilisation diagram);
-- ``manifest``: the ``.intervalsysid`` file of every output folder (``docs/reliability.md``).
+- ``manifest``: the ``.intervalsysid`` file of every output folder (``docs/reliability.md``);
+- ``channel_summary``: ``channel_summary.json`` of a run on several channels.
 
 ``common.schema.json`` holds the shared definitions (complex pairs, ranges, provenance).
 Each schema's ``$id`` is its address in the repository; the files refer to each other by
@@ -32,7 +33,7 @@ from ..errors import InputError
 
 __all__ = ["KINDS", "schema", "validate", "validator"]
 
-KINDS = ("result", "family", "controller", "analysis", "orders", "manifest")
+KINDS = ("result", "family", "controller", "analysis", "orders", "manifest", "channel_summary")
 """The documents that have a schema."""
 
 _FILES = (*KINDS, "common")
