@@ -458,16 +458,28 @@ def grid_hz(
     --------
     >>> grid_hz(None, [np.pi]).tolist(), float(grid_hz(0.5, None))
     ([0.5], 0.5)
+    >>> grid_hz([1.0], [6.28])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    intervalsysid.errors.InputError: the call got both frequency_hz and omega: give one ...
     """
-    if omega is None:
-        if frequency_hz is None:
-            raise InputError(f"{where} needs frequencies: give frequency_hz (Hz) or omega (rad/s)")
-        return np.asarray(frequency_hz, dtype=float)
-    from .interop import frequency_hz_of
+    if frequency_hz is not None and omega is not None:
+        raise InputError(
+            f"{where} got both frequency_hz and omega: give one grid, in Hz (frequency_hz) "
+            "or in rad/s (omega)"
+        )
+    if omega is not None:
+        return np.atleast_1d(_numbers(omega, "omega")) / (2 * np.pi)
+    if frequency_hz is None:
+        raise InputError(f"{where} needs frequencies: give frequency_hz (Hz) or omega (rad/s)")
+    return _numbers(frequency_hz, "frequency_hz")
 
-    f = frequency_hz_of(frequency_hz, omega, where)
-    assert f is not None
-    return f
+
+def _numbers(values: ArrayLike, name: str) -> NDArray[np.float64]:
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a list of numbers: give the frequency grid") from None
 
 
 @dataclass(frozen=True, eq=False, repr=False)

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from intervalsysid.errors import InputError
-from intervalsysid.interval.family import Controller
+from intervalsysid.interval.family import Controller, grid_hz
 from intervalsysid.interval.mimo import MIMOController
 
 __all__ = [
@@ -92,23 +92,9 @@ def frequency_hz_of(
     ...
     intervalsysid.errors.InputError: the call got both frequency_hz and omega: give one ...
     """
-    if frequency_hz is not None and omega is not None:
-        raise InputError(
-            f"{where} got both frequency_hz and omega: give one grid, in Hz (frequency_hz) "
-            "or in rad/s (omega)"
-        )
-    if omega is not None:
-        return _grid(omega, "omega") / (2 * np.pi)
-    if frequency_hz is not None:
-        return _grid(frequency_hz, "frequency_hz")
-    return None
-
-
-def _grid(values: ArrayLike, name: str) -> NDArray[np.float64]:
-    try:
-        return np.atleast_1d(np.asarray(values, dtype=float))
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a list of numbers: give the frequency grid") from None
+    if frequency_hz is None and omega is None:
+        return None
+    return np.atleast_1d(grid_hz(frequency_hz, omega, where))
 
 
 def _timebase(system: Any, dt: float | None, what: str) -> tuple[str, float | None]:
