@@ -518,6 +518,121 @@ def orders_cmd(**kw: Any) -> None:
     say.timings(timer, kw["timings"])
 
 
+@cli.command("study")
+@click.option(
+    "--seeds",
+    "seeds_text",
+    default="0:100",
+    show_default=True,
+    metavar="LO:HI",
+    help="Seeds of the Mini-Mast benchmark, LO to HI - 1.",
+)
+@click.option(
+    "--noise-scales",
+    default="1",
+    show_default=True,
+    metavar="S[,S...]",
+    help="Multiples of the benchmark's noise levels, one study per scale.",
+)
+@click.option(
+    "--bootstrap",
+    type=click.IntRange(min=0, max=100_000),
+    default=100,
+    show_default=True,
+    help="Redraws of each seed's calibrated families (0: the paper's four families only).",
+)
+@click.option(
+    "--out",
+    "store_dir",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="The study's store: one file per finished seed (a rerun resumes it).",
+)
+@click.option(
+    "--resume/--no-resume",
+    default=True,
+    show_default=True,
+    help="Skip the seeds the store holds (--no-resume: compute them all again).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1, max=4096),
+    default=None,
+    help="Worker processes of a local Dask cluster (default: the cores; 1: in this process).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on an existing Dask cluster (e.g. tcp://10.0.0.5:8786) instead.",
+)
+@_common
+def study_cmd(**kw: Any) -> None:
+    """The Mini-Mast coverage study: how often each family holds the actual model.
+
+    Every seed is one task, stored as soon as it finishes in DIR/tasks/ (a killed study
+    loses only the seeds that were running; a rerun computes only the others, and tries
+    failed ones again; stores of shards merge).  The table and DIR/summary.json depend only
+    on the seeds stored.
+    """
+    from .campaign import (
+        TaskStore,
+        dask_executor,
+        minimast_seed,
+        minimast_summary,
+        run_campaign,
+        task_key,
+    )
+    from .outputs import write_json
+
+    say = _Say(kw["quiet"])
+    try:
+        lo, hi = (int(x) for x in kw["seeds_text"].split(":"))
+    except ValueError:
+        raise InputError(f"--seeds {kw['seeds_text']!r} is not LO:HI: e.g. --seeds 0:100") from None
+    if not 0 <= lo < hi:
+        raise InputError(f"--seeds {lo}:{hi} holds no seed: give LO < HI, LO >= 0")
+    try:
+        scales = [float(x) for x in kw["noise_scales"].split(",")]
+    except ValueError:
+        raise InputError(
+            f"--noise-scales {kw['noise_scales']!r} is not a list of numbers: e.g. 1,3"
+        ) from None
+    if any(not (0 < x < 1e6) for x in scales):
+        raise InputError("--noise-scales must be positive (multiples of the benchmark's noise)")
+    store = TaskStore(kw["store_dir"])
+    tasks = {
+        task_key("noise", x, "bootstrap", kw["bootstrap"], "seed", s): (s, kw["bootstrap"], x)
+        for x in scales
+        for s in range(lo, hi)
+    }
+    workers = kw["workers"]
+    with say.bars() as bars:
+        bars.start("study", len(tasks))
+
+        def step(done: int, total: int) -> None:
+            bars.step("study", done, total)
+
+        if kw["scheduler"] is None and workers == 1:
+            report = run_campaign(tasks, minimast_seed, store, None, kw["resume"], True, step)
+        else:
+            with dask_executor(workers, kw["scheduler"]) as ex:
+                report = run_campaign(tasks, minimast_seed, store, ex, kw["resume"], True, step)
+    keep = set(tasks)
+    summary = minimast_summary(store, keys=keep)
+    write_json(store.folder / "summary.json", summary)
+    if not say.quiet:
+        say.console.print(report.summary())
+        for scale, table in summary["settings"].items():
+            rows = ", ".join(
+                f"{name} {100 * v['coverage']:.1f} % (SE {100 * v['standard_error']:.1f})"
+                for name, v in table["families"].items()
+            )
+            say.console.print(f"noise x{scale}: {table['seeds']} seeds; inside: {rows}")
+        if summary["failed"]:
+            say.console.print(f"warning: {summary['failed']} seed(s) failed (see DIR/tasks)")
+
+
 @cli.command("analyze")
 @click.argument("family_file", metavar="FAMILY.json", type=click.Path(path_type=Path))
 @click.option(

@@ -1,0 +1,382 @@
+"""Campaigns: many independent tasks (records, seeds), stored one by one, resumable, mergeable.
+
+A campaign is a mapping ``key -> arguments`` and a top-level function; each task's outcome
+goes into a :class:`TaskStore` as soon as it arrives, one JSON file per task written
+atomically (a temporary file renamed into place), so that:
+
+- a campaign killed at any moment (Ctrl-C, SIGKILL, a lost machine) loses only the tasks
+  that were running, and :func:`run_campaign` with ``resume=True`` (the default) computes
+  only the tasks it does not find finished;
+- shards run on different machines (disjoint or overlapping sets of keys) merge by
+  copying their task files into one store (:meth:`TaskStore.merge`; a key present in both
+  must hold the same result);
+- a summary depends only on the set of tasks stored: :meth:`TaskStore.results` reads them
+  in key order, whatever the number of workers or the order in which they finished.
+
+A task that raises is stored as failed, with its error, and does not stop the campaign; it
+is run again by a resumed campaign only with ``retry_failed=True``.  Where the tasks run is
+any :class:`concurrent.futures.Executor`: none (in this process), a process pool, or a Dask
+cluster's (:func:`dask_executor`: a ``LocalCluster`` of one process per core, or an
+existing scheduler), whose workers a killed worker's tasks are retried on.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+import time
+import traceback
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import Executor, Future, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+from .outputs import dumps_json
+
+__all__ = [
+    "CampaignReport",
+    "TaskStore",
+    "dask_executor",
+    "minimast_seed",
+    "minimast_summary",
+    "run_campaign",
+    "task_key",
+]
+
+_KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.=+-]{0,199}$")
+
+
+def task_key(*parts: Any) -> str:
+    """A file-safe task key from its parts: ``task_key("seed", 7)`` -> ``"seed-0000007"``.
+
+    Integers are zero-padded so that the key order is the numeric order.
+
+    Examples
+    --------
+    >>> task_key("seed", 7), task_key("noise", 3.0, "seed", 12)
+    ('seed-0000007', 'noise-3.0-seed-0000012')
+    """
+    text = "-".join(f"{p:07d}" if isinstance(p, int) else str(p) for p in parts)
+    if not _KEY.match(text):
+        raise InputError(f"task key {text!r} is not file-safe: use letters, digits, '-_.=+'")
+    return text
+
+
+@dataclass(frozen=True)
+class CampaignReport:
+    """What :func:`run_campaign` did: tasks found finished, computed, failed, and the time."""
+
+    found: int
+    computed: int
+    failed: int
+    seconds: float
+
+    def summary(self) -> str:
+        """One line."""
+        return (
+            f"{self.computed} task(s) computed ({self.failed} failed), {self.found} found "
+            f"finished, in {self.seconds:.1f} s"
+        )
+
+
+class TaskStore:
+    """One folder, one JSON file per task: ``tasks/KEY.json`` (see the module docstring).
+
+    Examples
+    --------
+    >>> store = TaskStore(tempfile.mkdtemp())
+    >>> store.put("a", {"status": "ok", "result": 1})
+    >>> store.keys(), store.results()
+    (['a'], {'a': 1})
+    """
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+        self.tasks = self.folder / "tasks"
+        if self.folder.exists() and not self.folder.is_dir():
+            raise InputError(f"store '{self.folder}' is a file: give a folder for the campaign")
+        self.tasks.mkdir(parents=True, exist_ok=True)
+
+    def _path(self, key: str) -> Path:
+        if not _KEY.match(key):
+            raise InputError(f"task key {key!r} is not file-safe: use letters, digits, '-_.=+'")
+        return self.tasks / f"{key}.json"
+
+    def put(self, key: str, record: Mapping[str, Any]) -> None:
+        """Store a task's record atomically (a complete file or none, never half of one)."""
+        text = dumps_json({"key": key, **record}) + "\n"
+        fd, tmp = tempfile.mkstemp(dir=self.tasks, prefix=f".{key}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self._path(key))
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        """A task's record, or None if it is not stored."""
+        p = self._path(key)
+        if not p.exists():
+            return None
+        return json.loads(p.read_text(encoding="utf-8"))  # type: ignore[no-any-return]
+
+    def records(self) -> Iterator[dict[str, Any]]:
+        """Every stored record, in key order."""
+        for p in sorted(self.tasks.glob("*.json")):
+            yield json.loads(p.read_text(encoding="utf-8"))
+
+    def keys(self, status: str | None = None) -> list[str]:
+        """The stored keys (with ``status`` ``"ok"`` or ``"failed"`` only, if given)."""
+        return [r["key"] for r in self.records() if status is None or r["status"] == status]
+
+    def results(self) -> dict[str, Any]:
+        """``key -> result`` of the tasks that succeeded, in key order."""
+        return {r["key"]: r["result"] for r in self.records() if r["status"] == "ok"}
+
+    def failures(self) -> dict[str, str]:
+        """``key -> error`` of the tasks that failed."""
+        return {r["key"]: r["error"] for r in self.records() if r["status"] == "failed"}
+
+    def merge(self, other: TaskStore | str | os.PathLike[str]) -> int:
+        """Copy ``other``'s tasks into this store; returns how many were new.
+
+        A key in both stores must hold the same outcome (the same task run twice); a
+        successful outcome replaces a failed one.
+        """
+        src = other if isinstance(other, TaskStore) else TaskStore(other)
+        new = 0
+        for rec in src.records():
+            mine = self.get(rec["key"])
+            if mine is None or (mine["status"] == "failed" and rec["status"] == "ok"):
+                self.put(rec["key"], {k: v for k, v in rec.items() if k != "key"})
+                new += 1
+            elif rec["status"] == "ok" and mine["status"] == "ok":
+                if mine["result"] != rec["result"]:
+                    raise InputError(
+                        f"task {rec['key']!r} has different results in '{src.folder}' and "
+                        f"'{self.folder}': the shards ran different settings; merge stores "
+                        "of one campaign"
+                    )
+        return new
+
+
+def _run_one(fn: Callable[..., Any], args: tuple[Any, ...]) -> tuple[str, Any, float]:
+    """Run one task where the executor puts it: ``("ok", result, s)`` or ``("failed", ...)``."""
+    t0 = time.perf_counter()
+    try:
+        return "ok", fn(*args), time.perf_counter() - t0
+    except Exception as exc:  # a task's failure is its record, not the campaign's end
+        text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+        return "failed", text, time.perf_counter() - t0
+
+
+def run_campaign(
+    tasks: Mapping[str, tuple[Any, ...]],
+    fn: Callable[..., Any],
+    store: TaskStore,
+    executor: Executor | None = None,
+    resume: bool = True,
+    retry_failed: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> CampaignReport:
+    """Run ``fn(*args)`` for each ``key -> args`` not yet in ``store``, storing each outcome.
+
+    Parameters
+    ----------
+    tasks : mapping
+        ``key -> args`` (keys file-safe, e.g. from :func:`task_key`).
+    fn : callable
+        A top-level function (it travels to the workers); its result must be JSON-ready.
+    store : TaskStore
+    executor : concurrent.futures.Executor, optional
+        Where the tasks run (default: here, one after the other).
+    resume : bool
+        Skip the tasks the store holds (False: compute and replace them all).
+    retry_failed : bool
+        With ``resume``, run the tasks stored as failed again.
+    progress : callable, optional
+        ``progress(done, total)`` after each task.
+
+    Returns
+    -------
+    CampaignReport
+
+    Examples
+    --------
+    >>> store = TaskStore(tempfile.mkdtemp())
+    >>> run_campaign({task_key("x", k): (k,) for k in range(3)}, abs, store).computed
+    3
+    >>> run_campaign({task_key("x", k): (k,) for k in range(4)}, abs, store).summary()
+    '1 task(s) computed (0 failed), 3 found finished, in 0.0 s'
+    """
+    t0 = time.perf_counter()
+    done_keys = set(store.keys("ok")) | (set() if retry_failed else set(store.keys("failed")))
+    todo = {k: a for k, a in tasks.items() if not (resume and k in done_keys)}
+    found = len(tasks) - len(todo)
+    failed = 0
+    count = 0
+
+    def record(key: str, outcome: tuple[str, Any, float]) -> None:
+        nonlocal failed, count
+        status, value, seconds = outcome
+        entry: dict[str, Any] = {"status": status, "seconds": round(seconds, 6)}
+        entry["result" if status == "ok" else "error"] = value
+        store.put(key, entry)
+        failed += status == "failed"
+        count += 1
+        if progress is not None:
+            progress(found + count, len(tasks))
+
+    if executor is None:
+        for key, args in todo.items():
+            record(key, _run_one(fn, tuple(args)))
+    else:
+        futures: dict[Future[Any], str] = {
+            executor.submit(_run_one, fn, tuple(args)): key for key, args in todo.items()
+        }
+        try:
+            for fut in as_completed(futures):
+                record(futures[fut], fut.result())
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+    return CampaignReport(found, count, failed, time.perf_counter() - t0)
+
+
+@contextmanager
+def dask_executor(
+    workers: int | None = None, scheduler: str | None = None, retries: int = 2
+) -> Iterator[Executor]:
+    """A Dask cluster's executor: an existing ``scheduler`` (an address) or a ``LocalCluster``
+    of ``workers`` processes (default: the cores), one thread each.
+
+    A task whose worker dies is rescheduled on another by the scheduler (up to its allowed
+    failures, 3 by default); ``retries`` are Dask's retries of a task that raised outside
+    the task function (a task's own error is its record, :func:`run_campaign`).  Needs
+    ``dask[distributed]`` (``pip install 'intervalsysid[cluster]'``).
+
+    Examples
+    --------
+    >>> with dask_executor(workers=1) as ex:
+    ...     ex.submit(abs, -2).result()
+    2
+    """
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError(
+            "campaigns on a cluster need dask.distributed, which is not installed: "
+            "pip install 'dask[distributed]'"
+        ) from None
+    from .parallel import JOBS_ENV, default_jobs
+
+    if scheduler:
+        client = Client(scheduler, set_as_default=False)
+        cluster = None
+    else:
+        n = int(workers or default_jobs())
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            # One BLAS thread and one process per task: the cluster is the parallelism.
+            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", JOBS_ENV: "1"},
+        )
+        client = Client(cluster, set_as_default=False)
+    try:
+        yield client.get_executor(retries=retries, pure=False)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ---------------------------------------------------------------------------- the Mini-Mast study
+def minimast_seed(seed: int, bootstrap: int = 100, noise_scale: float = 1.0) -> dict[str, Any]:
+    """One task of the Mini-Mast coverage study: the demo on ``seed`` against the truth.
+
+    ``noise_scale`` multiplies both noise levels of the benchmark (``docs/minimast.md``);
+    ``bootstrap`` is the calibrated families' (0: the paper's four families only).  Returns
+    per family whether the actual model's parameters lie in it, and the largest pole error
+    of the nominal model.
+
+    Examples
+    --------
+    >>> out = minimast_seed(0, bootstrap=0)
+    >>> out["inside"]["discrete_structure2"], sorted(out["inside"])[0]
+    (True, 'continuous_structure1')
+    """
+    from .examples import minimast
+    from .examples.demo import minimast_demo, paper_bound
+    from .settings import BenchmarkSettings, UncertaintySettings
+
+    bench = BenchmarkSettings(
+        seed=int(seed),
+        process_noise=minimast.PROCESS_NOISE_STD * noise_scale,
+        measurement_noise=minimast.MEASUREMENT_NOISE_STD * noise_scale,
+    )
+    # One process per task: the campaign spreads the tasks over the cores (and a Dask
+    # worker, a daemon process, may not start a pool of its own).
+    unc = UncertaintySettings(bound=paper_bound(), bootstrap=bootstrap, jobs=1)
+    run = minimast_demo(bench, unc=unc)
+    membership = run.benchmark["membership"]
+    return {
+        "seed": int(seed),
+        "noise_scale": float(noise_scale),
+        "bootstrap": int(bootstrap),
+        "inside": {name: bool(v["inside"]) for name, v in sorted(membership.items())},
+        "max_pole_error": float(max(run.benchmark["pole_error"])),
+    }
+
+
+def minimast_summary(store: TaskStore, keys: set[str] | None = None) -> dict[str, Any]:
+    """The coverage table of a Mini-Mast study's store: per noise scale and family, the
+    share of seeds whose actual model lies in the family, with its Monte Carlo standard
+    error; the median pole error; the failures counted.  It depends only on the tasks
+    stored (read in key order), or on those of ``keys`` (one study of a shared store).
+
+    Examples
+    --------
+    >>> store = TaskStore(tempfile.mkdtemp())
+    >>> store.put("a", {"status": "ok", "result": {"noise_scale": 1.0,
+    ...     "inside": {"f": True}, "max_pole_error": 1e-4}})
+    >>> store.put("b", {"status": "failed", "error": "InputError: ..."})
+    >>> s = minimast_summary(store)
+    >>> s["settings"]["1.0"]["families"]["f"], s["failed"]
+    ({'coverage': 1.0, 'standard_error': 0.0, 'seeds': 1}, 1)
+    """
+    import numpy as np
+
+    by_scale: dict[str, list[dict[str, Any]]] = {}
+    for key, res in store.results().items():
+        if keys is None or key in keys:
+            by_scale.setdefault(repr(float(res["noise_scale"])), []).append(res)
+    failed = [k for k in store.failures() if keys is None or k in keys]
+    out: dict[str, Any] = {"settings": {}, "failed": len(failed)}
+    for scale, runs in sorted(by_scale.items(), key=lambda kv: float(kv[0])):
+        families = sorted({f for r in runs for f in r["inside"]})
+        table = {}
+        for fam in families:
+            hits = np.array([r["inside"][fam] for r in runs if fam in r["inside"]], dtype=float)
+            p = float(hits.mean())
+            table[fam] = {
+                "coverage": p,
+                "standard_error": float(np.sqrt(p * (1 - p) / hits.size)),
+                "seeds": int(hits.size),
+            }
+        out["settings"][scale] = {
+            "seeds": len(runs),
+            "median_max_pole_error": float(np.median([r["max_pole_error"] for r in runs])),
+            "families": table,
+        }
+    return out

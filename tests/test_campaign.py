@@ -1,0 +1,127 @@
+"""Campaigns (campaign.py): stored task by task, resumable, mergeable, the same on a cluster."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+
+import pytest
+
+from intervalsysid.campaign import (
+    TaskStore,
+    dask_executor,
+    minimast_seed,
+    minimast_summary,
+    run_campaign,
+    task_key,
+)
+from intervalsysid.errors import InputError
+
+
+def _seeds(seeds, noise=1.0):
+    return {task_key("noise", noise, "seed", s): (s, 0, noise) for s in seeds}
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """Three seeds of the Mini-Mast study (the paper's four families), one after the other."""
+    store = TaskStore(tmp_path_factory.mktemp("serial"))
+    report = run_campaign(_seeds(range(3)), minimast_seed, store)
+    assert (report.found, report.computed, report.failed) == (0, 3, 0)
+    return store
+
+
+def test_a_local_dask_cluster_gives_the_serial_summary(serial, tmp_path):
+    store = TaskStore(tmp_path / "dask")
+    with dask_executor(workers=2) as ex:
+        report = run_campaign(_seeds(range(3)), minimast_seed, store, ex)
+    assert report.computed == 3 and report.failed == 0
+    assert store.results() == serial.results()
+    summary = minimast_summary(store)
+    assert summary == minimast_summary(serial)
+    table = summary["settings"]["1.0"]
+    assert table["seeds"] == 3 and table["families"]["discrete_structure2"]["seeds"] == 3
+    assert 0 < table["median_max_pole_error"] < 1e-3
+
+
+def test_an_interrupted_campaign_resumes_without_running_a_task_twice(tmp_path):
+    store = TaskStore(tmp_path / "s")
+    tasks = {task_key("x", k): (float(k),) for k in range(6)}
+
+    def stop_after_two(done, total):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(tasks, math.sqrt, store, progress=stop_after_two)
+    assert len(store.keys()) == 2  # what finished is kept
+    kept = {p.name: p.stat().st_mtime_ns for p in store.tasks.iterdir()}
+    report = run_campaign(tasks, math.sqrt, store)
+    assert (report.found, report.computed) == (2, 4)
+    now = {p.name: p.stat().st_mtime_ns for p in store.tasks.glob("*.json")}
+    assert all(now[name] == t for name, t in kept.items())  # not run again
+    assert store.results() == {k: math.sqrt(a[0]) for k, a in tasks.items()}
+    assert not list(store.tasks.glob(".*.tmp"))  # no half-written file left
+
+
+def test_shards_merge_into_the_single_run(serial, tmp_path):
+    # Two overlapping shards of the serial run (as two machines would have stored them).
+    a, b, merged = (TaskStore(tmp_path / n) for n in ("a", "b", "m"))
+    keys = serial.keys()
+    for shard, part in ((a, keys[:2]), (b, keys[1:])):
+        for key in part:
+            shard.put(key, {k: v for k, v in serial.get(key).items() if k != "key"})
+    assert merged.merge(a) == 2 and merged.merge(b) == 1
+    assert merged.results() == serial.results()
+    assert minimast_summary(merged) == minimast_summary(serial)
+    other = TaskStore(tmp_path / "o")
+    other.put(keys[0], {"status": "ok", "result": {"changed": True}})
+    with pytest.raises(InputError, match="different results .* merge stores of one campaign"):
+        merged.merge(other)
+
+
+def test_a_failing_task_is_recorded_and_the_campaign_goes_on(tmp_path):
+    store = TaskStore(tmp_path)
+    tasks = {task_key("x", k): (v,) for k, v in enumerate([4.0, -1.0, 9.0])}
+    report = run_campaign(tasks, math.sqrt, store)
+    assert (report.computed, report.failed) == (3, 1)
+    assert store.results() == {"x-0000000": 2.0, "x-0000002": 3.0}
+    assert store.failures() == {"x-0000001": "ValueError: math domain error"}
+    # Resumed, a failure stays (it would fail again) unless asked to retry it.
+    assert run_campaign(tasks, math.sqrt, store).computed == 0
+    assert run_campaign(tasks, math.sqrt, store, retry_failed=True).computed == 1
+    with pytest.raises(InputError, match="not file-safe"):
+        task_key("../x")
+
+
+def test_a_worker_killed_mid_campaign_has_its_tasks_run_again(tmp_path):
+    store = TaskStore(tmp_path)
+    tasks = {task_key("t", k): (0.4,) for k in range(8)}
+    with dask_executor(workers=2) as ex:
+        pids = ex._client.run(os.getpid)  # worker address -> process id
+
+        def kill_one(done, total):
+            if done == 1:
+                os.kill(next(iter(pids.values())), signal.SIGKILL)
+
+        t0 = time.perf_counter()
+        report = run_campaign(tasks, time.sleep, store, ex, progress=kill_one)
+    assert report.computed == 8 and report.failed == 0
+    assert len(store.results()) == 8
+    assert time.perf_counter() - t0 < 120
+
+
+def test_the_study_command_stores_resumes_and_summarises(run_cli, serial, tmp_path):
+    import json
+
+    args = ("study", "--seeds", "0:3", "--bootstrap", "0", "--workers", "1")
+    r = run_cli(*args, "--out", tmp_path / "st", "-q")
+    assert r.code == 0, r.err
+    summary = json.loads((tmp_path / "st" / "summary.json").read_text())
+    assert summary == minimast_summary(serial)  # the same seeds as the module's campaign
+    r = run_cli(*args, "--out", tmp_path / "st")
+    assert r.code == 0 and "0 task(s) computed (0 failed), 3 found finished" in r.out
+    r = run_cli("study", "--seeds", "5:2", "--out", tmp_path / "x")
+    assert r.code == 2 and "--seeds 5:2 holds no seed" in r.err
