@@ -33,10 +33,24 @@ def serial(tmp_path_factory):
     return store
 
 
-def test_a_local_dask_cluster_gives_the_serial_summary(serial, tmp_path):
+def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_worker(
+    serial, tmp_path
+):
     store = TaskStore(tmp_path / "dask")
+    slow = TaskStore(tmp_path / "slow")
+    tasks = {task_key("t", k): (0.4,) for k in range(8)}
     with dask_executor(workers=2) as ex:
         report = run_campaign(_seeds(range(3)), minimast_seed, store, ex)
+        # Then one of the two workers is killed while a campaign runs: its task is
+        # rescheduled and every task finishes.
+        pids = ex._client.run(os.getpid)  # worker address -> process id
+
+        def kill_one(done, total):
+            if done == 1:
+                os.kill(next(iter(pids.values())), signal.SIGKILL)
+
+        t0 = time.perf_counter()
+        killed = run_campaign(tasks, time.sleep, slow, ex, progress=kill_one)
     assert report.computed == 3 and report.failed == 0
     assert store.results() == serial.results()
     summary = minimast_summary(store)
@@ -44,6 +58,8 @@ def test_a_local_dask_cluster_gives_the_serial_summary(serial, tmp_path):
     table = summary["settings"]["1.0"]
     assert table["seeds"] == 3 and table["families"]["discrete_structure2"]["seeds"] == 3
     assert 0 < table["median_max_pole_error"] < 1e-3
+    assert killed.computed == 8 and killed.failed == 0 and len(slow.results()) == 8
+    assert time.perf_counter() - t0 < 120
 
 
 def test_an_interrupted_campaign_resumes_without_running_a_task_twice(tmp_path):
@@ -94,23 +110,6 @@ def test_a_failing_task_is_recorded_and_the_campaign_goes_on(tmp_path):
     assert run_campaign(tasks, math.sqrt, store, retry_failed=True).computed == 1
     with pytest.raises(InputError, match="not file-safe"):
         task_key("../x")
-
-
-def test_a_worker_killed_mid_campaign_has_its_tasks_run_again(tmp_path):
-    store = TaskStore(tmp_path)
-    tasks = {task_key("t", k): (0.4,) for k in range(8)}
-    with dask_executor(workers=2) as ex:
-        pids = ex._client.run(os.getpid)  # worker address -> process id
-
-        def kill_one(done, total):
-            if done == 1:
-                os.kill(next(iter(pids.values())), signal.SIGKILL)
-
-        t0 = time.perf_counter()
-        report = run_campaign(tasks, time.sleep, store, ex, progress=kill_one)
-    assert report.computed == 8 and report.failed == 0
-    assert len(store.results()) == 8
-    assert time.perf_counter() - t0 < 120
 
 
 def test_the_study_command_stores_resumes_and_summarises(run_cli, serial, tmp_path):

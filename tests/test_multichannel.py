@@ -146,7 +146,9 @@ def test_run_writes_a_multichannel_folder(tmp_path: Path, record: IOData) -> Non
     outs = []
     for k in range(2):
         out = tmp_path / f"out{k}"
-        res = CliRunner().invoke(cli, [*args, "--out", str(out)])
+        # The second run is compared by its record only: no figures (they change no number).
+        quick = ["--figures", "none"] if k else []
+        res = CliRunner().invoke(cli, [*args, *quick, "--out", str(out)])
         assert res.exit_code == 0, res.output
         outs.append(out)
     names = sorted(p.name for p in outs[0].iterdir())
