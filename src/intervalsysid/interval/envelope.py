@@ -54,6 +54,7 @@ __all__ = [
     "edge_enumeration_envelope",
     "frequency_envelope",
     "plot_envelope",
+    "unbounded_lines",
 ]
 
 
@@ -559,6 +560,39 @@ def _phase_shift(
     return -360.0 * round((float(ref[ok[0]]) - initial_deg) / 360.0)
 
 
+def _band(ax: Any, x: Any, lower: Any, upper: Any, label: str, lower_edge: Any = None) -> list[Any]:
+    """A shaded band between ``lower`` and ``upper`` with its two edges drawn; ``lower_edge``
+    replaces the lower edge's line (e.g. left out where the band was clipped)."""
+    edge = lower if lower_edge is None else lower_edge
+    return [
+        ax.fill_between(x, lower, upper, color="C0", alpha=0.25, linewidth=0, label=label),
+        *ax.plot(x, edge, color="C0", linewidth=0.8),
+        *ax.plot(x, upper, color="C0", linewidth=0.8),
+    ]
+
+
+def unbounded_lines(ax: Any, frequencies: ArrayLike, linewidth: float = 0.8) -> Any:
+    """Mark the frequencies where the envelope is unbounded on ``ax``: one collection of
+    vertical lines (hundreds of separate lines make a figure slow to draw).
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure().subplots()
+    >>> len(unbounded_lines(ax, [1.0, 2.0]).get_segments())
+    2
+    """
+    return ax.vlines(
+        np.asarray(frequencies, dtype=float),
+        0,
+        1,
+        transform=ax.get_xaxis_transform(),
+        color="C3",
+        alpha=0.3,
+        linewidth=linewidth,
+    )
+
+
 def plot_envelope(
     envelope: Envelope,
     *,
@@ -647,19 +681,14 @@ def plot_envelope(
     # A lower envelope that reaches 0 (a numerator zero on the boundary) would stretch the
     # log axis over hundreds of decades: the band stops ten decades below the top.
     floor = 1e-10 * float(top.max()) if top.size and top.max() > 0 else 1e-300
-    artists.append(
-        ax.fill_between(
-            x[pos],
-            np.maximum(lo[pos], floor),
-            up[pos],
-            color="C0",
-            alpha=0.25,
-            linewidth=0,
-            label="interval family",
-        )
+    artists += _band(
+        ax,
+        x[pos],
+        np.maximum(lo[pos], floor),
+        up[pos],
+        "interval family",
+        np.where(lo >= floor, lo, np.nan)[pos],
     )
-    artists += ax.plot(x[pos], up[pos], color="C0", linewidth=0.8)
-    artists += ax.plot(x[pos], np.where(lo >= floor, lo, np.nan)[pos], color="C0", linewidth=0.8)
     if additive_bound is not None:
         dg = np.broadcast_to(np.abs(np.asarray(additive_bound, dtype=float)), f.shape)
         artists += ax.plot(x[pos], (up + dg)[pos], "k-", linewidth=1.0, label="max|G| + |ΔG|")
@@ -680,17 +709,7 @@ def plot_envelope(
     if fu.size:
         # One collection per axis: hundreds of separate lines make the figure slow to draw.
         for a in panels:
-            artists.append(
-                a.vlines(
-                    fu * factor,
-                    0,
-                    1,
-                    transform=a.get_xaxis_transform(),
-                    color="C3",
-                    alpha=0.3,
-                    linewidth=0.8,
-                )
-            )
+            artists.append(unbounded_lines(a, fu * factor))
         # A proxy: the legend names the lines once, not once per frequency.
         artists += ax.plot([], [], color="C3", alpha=0.5, label="unbounded (pole on boundary)")
     ax.set_xscale("log")
@@ -703,19 +722,7 @@ def plot_envelope(
         if initial_phase is not None:
             shift = _phase_shift(envelope.center_response, pos, float(initial_phase))
             ph_lo, ph_hi = ph_lo + shift, ph_hi + shift
-        artists.append(
-            axp.fill_between(
-                x[pos],
-                ph_lo[pos],
-                ph_hi[pos],
-                color="C0",
-                alpha=0.25,
-                linewidth=0,
-                label="phase range",
-            )
-        )
-        artists += axp.plot(x[pos], ph_lo[pos], color="C0", linewidth=0.8)
-        artists += axp.plot(x[pos], ph_hi[pos], color="C0", linewidth=0.8)
+        artists += _band(axp, x[pos], ph_lo[pos], ph_hi[pos], "phase range")
         axp.set_xscale("log")
     if fig is None:
         return artists

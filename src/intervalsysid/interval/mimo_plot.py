@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from intervalsysid.interval._display import frequency_factor, given_axes
-from intervalsysid.interval.envelope import Envelope
+from intervalsysid.interval.envelope import Envelope, unbounded_lines
 
 __all__ = ["plot_channel_envelopes", "plot_singular_value_envelope"]
 
@@ -133,17 +133,7 @@ def plot_channel_envelopes(
                     x[pos], np.where(low > 0, low, np.nan)[pos], "k--", linewidth=0.7
                 )
             if env.unbounded.any():
-                artists.append(
-                    ax.vlines(
-                        env.unbounded_frequency_hz * factor,
-                        0,
-                        1,
-                        transform=ax.get_xaxis_transform(),
-                        color="C3",
-                        alpha=0.3,
-                        linewidth=0.6,
-                    )
-                )
+                artists.append(unbounded_lines(ax, env.unbounded_frequency_hz * factor, 0.6))
             ax.set_xscale("log")
             ax.set_yscale("log")
             if fig is None:
@@ -211,17 +201,7 @@ def plot_singular_value_envelope(
             x[pos], (up + sv.bound_frobenius)[pos], "C0:", linewidth=1.0, label="upper + ||ΔG||_F"
         )
     if sv.unbounded.any():
-        artists.append(
-            ax.vlines(
-                sv.unbounded_frequency_hz * factor,
-                0,
-                1,
-                transform=ax.get_xaxis_transform(),
-                color="C3",
-                alpha=0.3,
-                linewidth=0.8,
-            )
-        )
+        artists.append(unbounded_lines(ax, sv.unbounded_frequency_hz * factor))
         artists += ax.plot([], [], color="C3", alpha=0.5, label="unbounded (pole on boundary)")
     ax.set_xscale("log")
     ax.set_yscale("log")
