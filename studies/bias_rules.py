@@ -36,8 +36,8 @@ ESTIMATORS = ("none", "oe")
 FAMILIES = ("discrete_calibrated", "continuous_calibrated")
 
 
-def one_run(seed: int, scale: float) -> dict[str, Any]:
-    """One seed at one noise scale: both estimators, every rule and level."""
+def one_run(seed: int, scale: float, estimators: Sequence[str] = ESTIMATORS) -> dict[str, Any]:
+    """One seed at one noise scale: the estimators (both by default), every rule and level."""
     from intervalsysid.errors import InputError
     from intervalsysid.examples import minimast
     from intervalsysid.families.calibrated import BIAS_RULES, size_calibrated
@@ -55,7 +55,7 @@ def one_run(seed: int, scale: float) -> dict[str, Any]:
     p = actual.parameters
     ps = continuous_parameters(p, 6, 5, actual.dt)
     out: dict[str, Any] = {"seed": seed, "noise": scale}
-    for est in ESTIMATORS:
+    for est in estimators:
         t0 = time.perf_counter()
         try:
             res = quantify(
@@ -92,12 +92,12 @@ def one_run(seed: int, scale: float) -> dict[str, Any]:
     return out
 
 
-def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise(runs: list[dict[str, Any]], estimators: Sequence[str] = ESTIMATORS) -> dict[str, Any]:
     """Per estimator and rule: coverage (and its standard error) per family and level."""
     from intervalsysid.families.calibrated import BIAS_RULES
 
     out: dict[str, Any] = {}
-    for est in ESTIMATORS:
+    for est in estimators:
         ok = [r[est] for r in runs if "failed" not in r[est]]
         out[est] = {"runs": len(ok), "seconds": float(np.median([r["seconds"] for r in ok]))}
         for rule in BIAS_RULES:
@@ -117,12 +117,13 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def print_summary(label: str, s: dict[str, Any]) -> None:
+    estimators = [e for e in ESTIMATORS if e in s]
     from intervalsysid.families.calibrated import BIAS_RULES
 
     print(f"\n{label}")
     head = " ".join(f"{100 * lv:>11.0f}%" for lv in LEVELS)
     print(f"  {'estimator':<9} {'rule':<8} {'family':<10} {head}   width  k(0.95)  bias/sd")
-    for est in ESTIMATORS:
+    for est in estimators:
         for rule in BIAS_RULES:
             r = s[est][rule]
             for name in FAMILIES:
@@ -143,19 +144,21 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--noise", type=float, nargs="+", default=[1.0, 3.0])
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--estimators", nargs="+", default=list(ESTIMATORS), choices=ESTIMATORS)
     ap.add_argument("--save", type=Path, default=None)
     args = ap.parse_args(argv)
+    est = tuple(args.estimators)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     results: dict[str, Any] = {}
     t0 = time.perf_counter()
     for scale in args.noise:
-        tasks = [(s, scale) for s in seeds]
+        tasks = [(s, scale, est) for s in seeds]
         if args.jobs > 1:
             with ProcessPoolExecutor(args.jobs) as ex:
                 runs = list(ex.map(one_run, *zip(*tasks, strict=True)))
         else:
             runs = [one_run(*t) for t in tasks]
-        summary = summarise(runs)
+        summary = summarise(runs, est)
         print_summary(f"noise x{scale:g}, {args.seeds} seeds", summary)
         results[f"x{scale:g}"] = {"summary": summary, "runs": runs}
     print(f"\n{time.perf_counter() - t0:.0f} s")

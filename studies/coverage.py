@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from intervalsysid.families.structures import parameter_coordinates, parameter_membership
+from intervalsysid.settings import UncertaintySettings
 
 FAMILIES = (
     "discrete_structure1",
@@ -64,6 +65,7 @@ class Config:
     clusters: bool = False
     bootstrap: int = 0
     resampling: str = "phase"
+    residual_correction: str = "leverage"
     warm_up: int = 0
     calibration: str = "double"
     inner: int = 20
@@ -76,7 +78,7 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
     from intervalsysid.errors import InputError
     from intervalsysid.examples import minimast
     from intervalsysid.families.continuous import continuous_parameters
-    from intervalsysid.pipeline import IdentifySettings, UncertaintySettings, quantify
+    from intervalsysid.pipeline import IdentifySettings, quantify
 
     rec = minimast.generate(
         seed=seed,
@@ -95,6 +97,7 @@ def one_run(seed: int, cfg: Config) -> dict[str, Any]:
                 bootstrap=cfg.bootstrap,
                 bootstrap_seed=seed,
                 resampling=cfg.resampling,
+                residual_correction=cfg.residual_correction,
                 calibration=cfg.calibration,
                 inner_bootstrap=cfg.inner,
                 calibration_draws=cfg.calibration_draws,
@@ -397,6 +400,11 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     )
     parser.add_argument("--bootstrap", type=int, default=0, help="B for the calibrated family")
     parser.add_argument("--resampling", default="phase")
+    parser.add_argument(
+        "--residual-correction",
+        default=UncertaintySettings().residual_correction,
+        choices=("none", "linear", "leverage"),
+    )
     parser.add_argument("--calibration", default="double", choices=["double", "loo"])
     parser.add_argument("--inner", type=int, default=20)
     parser.add_argument("--calibration-draws", type=int, default=60)
@@ -427,6 +435,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                 clusters=args.clusters,
                 bootstrap=args.bootstrap,
                 resampling=args.resampling,
+                residual_correction=args.residual_correction,
                 warm_up=args.warm_up,
                 calibration=args.calibration,
                 inner=args.inner,

@@ -49,3 +49,16 @@ def test_coverage_study_calibration_curve_is_published(tmp_path, capsys):
     (curves,) = published["calibration_curve"]["configurations"].values()
     assert set(curves) == set(cov.CALIBRATED)
     assert "stated 99 %" in pub.curve_markdown(published)
+
+
+def test_residual_leverage_study_runs_and_compares_the_redraws(capsys):
+    study = _load("residual_leverage")
+    s = study.main(["--seeds", "2", "--jobs", "1"])
+    assert s["records"] == 2
+    for name in study.VARIANTS:
+        z = s[name]["rms_z_per_axis"]
+        assert len(z) == 12 and all(v > 0 for v in z)
+    # The fit leaves less of the noise's power in the first mode's bin than elsewhere, and
+    # the correction finds a kept share below one there.
+    assert s["kept_estimated_leverage"]["0.8"] < 0.9
+    assert "oracle" in capsys.readouterr().out

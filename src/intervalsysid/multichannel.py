@@ -244,6 +244,7 @@ def _calibrated_families(
         seed=unc.bootstrap_seed,
         resampling=unc.resampling,
         block_length=unc.block_length,
+        correction=unc.residual_correction,
         jobs=unc.jobs,
         progress=None
         if progress is None

@@ -273,6 +273,15 @@ class UncertaintySettings:
         default=None,
         metadata=_opt("Block length of --resampling block (default 4 N^(1/3)).", type=int),
     )
+    residual_correction: str = field(
+        default="leverage",
+        metadata=_opt(
+            "Before the output error is resampled, put back the noise power the model's fit "
+            "absorbed: of B, D and the initial state (linear), and of the poles too "
+            "(leverage); see docs/calibration.md.",
+            choices=("none", "linear", "leverage"),
+        ),
+    )
     coverage_level: float = field(
         default=0.95,
         metadata=_opt("Joint coverage the calibrated family is sized for, in (0, 1).", type=float),

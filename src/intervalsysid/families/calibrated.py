@@ -636,6 +636,7 @@ def calibrate(
         seed=unc.bootstrap_seed,
         resampling=unc.resampling,
         block_length=unc.block_length,
+        correction=unc.residual_correction,
         jobs=unc.jobs,
         progress=step,
         inner=unc.inner_bootstrap if double else 0,

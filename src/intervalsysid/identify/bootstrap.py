@@ -33,9 +33,11 @@ from ..data import IOData
 from ..errors import InputError
 from ..interval._display import Display
 from ..parallel import chunks, default_jobs, process_pool, stop_pool, worker_state
+from . import leverage
 from .nominal import NominalModel, identify_nominal, response_with_initial_state
 
 __all__ = [
+    "CORRECTIONS",
     "MAX_DRAWS",
     "MAX_FAILED_SHARE",
     "MAX_IDENTIFICATIONS",
@@ -43,10 +45,16 @@ __all__ = [
     "RESAMPLINGS",
     "BootstrapDraws",
     "bootstrap_nominal",
+    "restored_residual",
     "surrogate_residual",
 ]
 
 RESAMPLINGS = ("phase", "block", "gaussian")
+
+CORRECTIONS = ("none", "linear", "leverage")
+"""How the output error is restored before it is resampled (:mod:`.leverage`): not at all,
+the power a refit of ``B``, ``D`` and the initial state absorbs (``"linear"``), or that and
+what a refit of the poles absorbs (``"leverage"``)."""
 
 MIN_DRAWS = 20
 
@@ -176,6 +184,12 @@ class BootstrapDraws(Display):
     estimator : str
         ``"okid-era"`` (each redraw identified afresh) or ``"oe-refit"`` (a nominal model
         refined by output error: each redraw refit from it, ``refine.OutputErrorRefit``).
+    correction : str
+        How the output error was restored before resampling (:data:`CORRECTIONS`), at both
+        levels of a double bootstrap.
+    kept_power : float or None
+        The share of the noise's power the nominal model's fit kept in its output error
+        (:func:`~.leverage.kept_power`; None: not corrected).
     """
 
     parameters: NDArray[np.float64]
@@ -190,6 +204,8 @@ class BootstrapDraws(Display):
     inner_parameters_of: NDArray[np.float64] | None = None
     okid_solver: str = "qr"
     estimator: str = "okid-era"
+    correction: str = "none"
+    kept_power: float | None = None
 
     def second_level(
         self,
@@ -238,6 +254,8 @@ class BootstrapDraws(Display):
             "seed": self.seed,
             "okid_solver": self.okid_solver,
             "estimator": self.estimator,
+            "correction": self.correction,
+            "kept_power": self.kept_power,
             "inner_draws": None
             if self.inner is None
             else {
@@ -273,6 +291,9 @@ class DrawState:
     y_e_spectrum: NDArray[np.complex128] | None = None
     # The checked record (its u and dt are the redraws'): each redraw swaps in its output.
     base: IOData | None = None
+    # Per DFT bin (and output), 1 / sqrt(kept share) of the nominal model's fit: the
+    # second level's residuals are restored with it (None: not corrected).
+    gain: NDArray[np.float64] | None = None
 
 
 DrawResult = tuple[int, NDArray[np.float64] | None, bool, str, Any]
@@ -358,6 +379,13 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
             # No second level around an overflowing redraw: it counts as failed.
             return b, None, False, "unstable redraw whose response overflows", None
         e_b = y - yhat_b
+        if st.gain is not None:
+            # An outer redraw's fit absorbs what the nominal model's did (the same model
+            # space, the same noise spectrum to first order): its residual is restored by
+            # the same gain.  (Restoring each outer residual by its own redraw's fit
+            # instead gave the same factors, median k 3.23 against 3.25 over 100 records at
+            # three times the noise, for 40 % more time: docs/calibration.md.)
+            e_b = _restored_by(e_b, st.gain)
         spectrum_b = _residual_spectrum(st, e_b)
         rows = []
         start = model.refinement.get("theta") if model.refinement else None
@@ -368,6 +396,48 @@ def one_draw(st: DrawState, b: int) -> DrawResult:
                 rows.append(m_i.parameters())
         inner = np.array(rows)
     return b, model.parameters(), model.stable, "", inner
+
+
+def _restored_by(y_e: NDArray[np.float64], gain: NDArray[np.float64]) -> NDArray[np.float64]:
+    spectrum = np.fft.rfft(y_e, axis=0) * gain
+    return np.fft.irfft(spectrum, n=y_e.shape[0], axis=0)
+
+
+def restored_residual(
+    correction: str,
+    model: NominalModel,
+    data: IOData,
+    y_e: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """``y_e`` with what ``model``'s fit to ``data`` absorbed put back (:mod:`.leverage`),
+    and the kept share per DFT bin (and output); unchanged (and None) for ``"none"`` or
+    past :data:`~.leverage.MAX_SAMPLES`.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import example_run
+    >>> res = example_run()
+    >>> y_e = res.data.y[:, 0] - response_with_initial_state(res.nominal, res.data)
+    >>> fixed, kept = restored_residual("leverage", res.nominal, res.data, y_e)
+    >>> bool(np.sum(fixed**2) > np.sum(y_e**2)), kept.shape
+    (True, (1001,))
+    """
+    if correction == "none" or data.samples * data.outputs > leverage.MAX_SAMPLES:
+        return y_e, None
+    # The outputs weighted as the fit of the initial state weighs them.
+    weights = 1.0 / np.maximum(np.sqrt(np.mean(data.y**2, axis=0)), np.finfo(float).tiny)
+    space = leverage.response_space(
+        model.A,
+        model.B,
+        model.C,
+        model.D,
+        data.u,
+        data.y,
+        feedthrough=model.num_degree == model.order,
+        poles=correction == "leverage",
+        weights=weights,
+    )
+    return leverage.restore_absorbed(y_e, space, weights=weights)
 
 
 def _redraw_data(st: DrawState, y: NDArray[np.float64]) -> IOData:
@@ -428,6 +498,7 @@ def bootstrap_nominal(
     inner: int = 0,
     inner_for: int = 0,
     executor: Executor | None = None,
+    correction: str = "none",
 ) -> BootstrapDraws:
     """``B`` redraws of a SISO record, each re-identified with the nominal model's settings.
 
@@ -453,6 +524,9 @@ def bootstrap_nominal(
     executor : concurrent.futures.Executor, optional
         Where to run the redraws (a process pool of any start method, a thread pool, a
         distributed client's executor).  The draws are the same however they are spread.
+    correction : {"none", "linear", "leverage"}
+        Restore what the fit absorbed from the output error before resampling it, at
+        each level (:data:`CORRECTIONS`, :mod:`.leverage`).
 
     Raises
     ------
@@ -476,12 +550,17 @@ def bootstrap_nominal(
         )
     if resampling not in RESAMPLINGS:
         raise InputError(f"unknown resampling '{resampling}': use 'phase' or 'block'")
+    if correction not in CORRECTIONS:
+        raise InputError(
+            f"unknown residual correction '{correction}': use one of {', '.join(CORRECTIONS)}"
+        )
     if block_length is not None and not (1 <= int(block_length) <= data.samples):
         raise InputError(f"block length {block_length!r} must be between 1 and the record length")
     siso = data.inputs == 1 and data.outputs == 1
     yhat = _response_with_initial_state(nominal, data)
     # One output: shape (N,) (the single-channel path, unchanged); several: (N, q).
-    y_e = (data.y[:, 0] if data.outputs == 1 else data.y) - yhat
+    y_e_fit = (data.y[:, 0] if data.outputs == 1 else data.y) - yhat
+    y_e, kept = restored_residual(correction, nominal, data, y_e_fit)
     settings: dict[str, Any] = {
         "order": nominal.order,
         "num_degree": nominal.num_degree,
@@ -513,6 +592,7 @@ def bootstrap_nominal(
         template=nominal if refit is not None else None,
         y_e_spectrum=None if resampling == "block" else np.fft.rfft(y_e, axis=0),
         base=data,
+        gain=None if kept is None else 1.0 / np.sqrt(kept),
     )
     # Tasks: one per draw with a second level (heavy), the light ones in chunks small
     # enough that the workers finish together (8 per worker; a 2 x 28 draw takes 0.5 s).
@@ -580,4 +660,6 @@ def bootstrap_nominal(
         inner_parameters_of=np.array(inner_of).reshape(len(inner_of), n_p) if inner else None,
         okid_solver=OKID_SOLVER,
         estimator="okid-era" if refit is None else "oe-refit",
+        correction=correction if kept is not None else "none",
+        kept_power=None if kept is None else leverage.kept_power(y_e_fit, kept),
     )
