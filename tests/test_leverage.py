@@ -153,6 +153,7 @@ def test_the_corrected_bootstrap_spreads_wider_where_the_fit_absorbed(record):
     d = slice(0, nom.order)  # the denominator: the poles
     ratio = fixed.parameters[:, d].std(axis=0) / plain.parameters[:, d].std(axis=0)
     assert np.median(ratio) > 1.2
+
     # The second level is restored as well (by the nominal model's gain).
     def inner_spread(draws):
         return np.concatenate([x[:, d] - x[:, d].mean(axis=0) for x in draws.second_level()[0]])
