@@ -85,3 +85,33 @@ def minimast_run(noisy_minimast):
     return quantify(
         noisy_minimast.data, IdentifySettings(6, num_degree=5), UncertaintySettings(bound=5e-8)
     )
+
+
+FAST_RUN_SETTINGS = 'order = 6\nnum_degree = 5\nbootstrap = 20\ncalibration = "loo"\n'
+"""Settings of a quick `run` of a Mini-Mast record (a small leave-one-out bootstrap)."""
+
+
+def _write_minimast_csv(path, seed, samples=1500):
+    import numpy as np
+
+    rec = minimast.generate(seed=seed, samples=samples)
+    t = np.arange(samples) * rec.data.dt
+    np.savetxt(
+        path,
+        np.column_stack([t, rec.data.u[:, 0], rec.data.y[:, 0]]),
+        delimiter=",",
+        header="t,u,y",
+        comments="",
+    )
+    return path
+
+
+@pytest.fixture(scope="session")
+def minimast_csv():
+    """``minimast_csv(path, seed, samples=1500)`` writes a Mini-Mast record as a CSV file."""
+    return _write_minimast_csv
+
+
+@pytest.fixture(scope="session")
+def fast_run_settings():
+    return FAST_RUN_SETTINGS

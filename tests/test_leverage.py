@@ -176,3 +176,12 @@ def test_an_unknown_correction_is_refused(record):
     data, nom = record
     with pytest.raises(InputError, match="unknown residual correction 'oops': use one of"):
         bootstrap_nominal(data, nom, draws=20, correction="oops")
+
+
+def test_an_unstable_mode_that_overflows_is_left_out_of_the_space():
+    A = np.diag([1.5, 0.5])  # 1.5^t overflows over 2000 samples
+    u = np.random.default_rng(0).standard_normal(2000)
+    Q = response_space(A, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)), u, u)
+    assert np.all(np.isfinite(Q)) and 1 <= Q.shape[1] < 7
+    fixed, kept = restore_absorbed(u, Q)
+    assert np.all(np.isfinite(fixed)) and np.all((kept >= leverage.KEPT_FLOOR) & (kept <= 1))

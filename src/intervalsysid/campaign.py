@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping
@@ -36,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .outputs import dumps_json
+from .outputs import dumps_json, write_text_atomic
 
 __all__ = [
     "CampaignReport",
@@ -89,6 +88,7 @@ class TaskStore:
 
     Examples
     --------
+    >>> import tempfile
     >>> store = TaskStore(tempfile.mkdtemp())
     >>> store.put("a", {"status": "ok", "result": 1})
     >>> store.keys(), store.results()
@@ -109,17 +109,11 @@ class TaskStore:
 
     def put(self, key: str, record: Mapping[str, Any]) -> None:
         """Store a task's record atomically (a complete file or none, never half of one)."""
-        text = dumps_json({"key": key, **record}) + "\n"
-        fd, tmp = tempfile.mkstemp(dir=self.tasks, prefix=f".{key}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self._path(key))
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_text_atomic(self._path(key), dumps_json({"key": key, **record}) + "\n")
+
+    def discard(self, key: str) -> None:
+        """Remove a task's record (one this store wrote), so that the task runs again."""
+        self._path(key).unlink(missing_ok=True)
 
     def get(self, key: str) -> dict[str, Any] | None:
         """A task's record, or None if it is not stored."""
@@ -211,6 +205,7 @@ def run_campaign(
 
     Examples
     --------
+    >>> import tempfile
     >>> store = TaskStore(tempfile.mkdtemp())
     >>> run_campaign({task_key("x", k): (k,) for k in range(3)}, abs, store).computed
     3
@@ -347,6 +342,7 @@ def minimast_summary(store: TaskStore, keys: set[str] | None = None) -> dict[str
 
     Examples
     --------
+    >>> import tempfile
     >>> store = TaskStore(tempfile.mkdtemp())
     >>> store.put("a", {"status": "ok", "result": {"noise_scale": 1.0,
     ...     "inside": {"f": True}, "max_pole_error": 1e-4}})

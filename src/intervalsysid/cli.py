@@ -63,14 +63,27 @@ def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None)
     """``--config`` callback: the settings file becomes the command's defaults."""
     if value is None:
         return
-    from .config import read_settings, settings_for_command
+    from .config import read_settings
 
     ctx.meta[_CONFIG_KEY] = value
+    mapped = _command_defaults(ctx.command, read_settings(value), str(value))
+    ctx.default_map = {**(ctx.default_map or {}), **mapped}
+
+
+def _command_defaults(
+    command: click.Command, data: dict[str, Any], source: str, data_key: bool = True
+) -> dict[str, Any]:
+    """Settings-file keys mapped onto ``command``'s parameters (a click ``default_map``),
+    checked as ``--config`` checks them; ``data_key``: a ``data`` key names the data file."""
+    from .config import settings_for_command
+
     options: dict[str, str] = {}
     multiple = []
     kinds: dict[str, Any] = {}
-    for p in ctx.command.params:
+    for p in command.params:
         if p.name is None or p.name in _RUN_CONTROL:
+            continue
+        if p.name == "data_file" and not data_key:
             continue
         options[p.name] = p.name
         kinds[p.name] = _param_kind(p)
@@ -81,8 +94,7 @@ def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None)
             multiple.append(p.name)
     if "data_file" in options:
         options["data"] = "data_file"
-    mapped = settings_for_command(read_settings(value), options, multiple, str(value), kinds)
-    ctx.default_map = {**(ctx.default_map or {}), **mapped}
+    return settings_for_command(data, options, multiple, source, kinds)
 
 
 class _OrderType(click.ParamType):
@@ -631,6 +643,206 @@ def study_cmd(**kw: Any) -> None:
             say.console.print(f"noise x{scale}: {table['seeds']} seeds; inside: {rows}")
         if summary["failed"]:
             say.console.print(f"warning: {summary['failed']} seed(s) failed (see DIR/tasks)")
+
+
+def batch_record(
+    data: str,
+    settings: dict[str, Any],
+    source: str,
+    folder: str,
+    figures: str,
+    jobs: int | None,
+    name: str,
+) -> dict[str, Any]:
+    """One task of ``intervalsysid batch``: ``intervalsysid run`` on one record into its own
+    folder (exactly as the command runs it: the same checks, the same atomic writing), and
+    the record's row of the summary (:func:`~intervalsysid.batch.summary_row`).
+
+    A record that the run refuses raises its ``InputError`` (the task's stored failure).
+    """
+    from threadpoolctl import threadpool_limits
+
+    from .batch import summary_row
+
+    defaults = _command_defaults(run_cmd, settings, source, data_key=False)
+    # --force replaces only an earlier result of this tool (a retried or re-run record's).
+    args = [data, "--out", folder, "--quiet", "--force", "--figures", figures]
+    if jobs is not None:
+        args += ["--jobs", str(jobs)]
+    with threadpool_limits(1):
+        try:
+            run_cmd.main(
+                args=args,
+                prog_name="intervalsysid run",
+                standalone_mode=False,
+                default_map=defaults,
+                obj={},
+            )
+        except click.exceptions.ClickException as exc:
+            raise InputError(" ".join(exc.format_message().split())) from None
+    return {**summary_row(name, folder), "fingerprint": _fingerprint(data, settings, figures)}
+
+
+def _fingerprint(data: str, settings: dict[str, Any], figures: str) -> str:
+    """What a stored record was computed from: a changed setting reruns it on resume."""
+    import hashlib
+
+    from .outputs import dumps_json
+
+    text = dumps_json({"data": data, "settings": settings, "figures": figures})
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@cli.command("batch")
+@click.argument("sources", nargs=-1, metavar="[RECORD|FOLDER|GLOB]...")
+@click.option(
+    "--settings",
+    "settings_file",
+    type=click.Path(path_type=Path, dir_okay=False),
+    default=None,
+    help="TOML settings of 'run' for every record (the keys of 'run --config').",
+)
+@click.option(
+    "--manifest",
+    type=click.Path(path_type=Path, dir_okay=False),
+    default=None,
+    help='TOML or JSON list of records: [[record]] with data = "FILE", a name, and settings '
+    "of its own.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="The batch's folder: runs/RECORD/ per record, tasks/, summary.csv/.html/.json "
+    "(a rerun resumes it).",
+)
+@click.option(
+    "--resume/--no-resume",
+    default=True,
+    show_default=True,
+    help="Skip the records the folder holds finished (--no-resume: run them all again).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1, max=4096),
+    default=None,
+    help="Worker processes of a local Dask cluster (default: the cores; 1: here, one record "
+    "after the other, each run using the cores).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on an existing Dask cluster (e.g. tcp://10.0.0.5:8786) instead.",
+)
+@_figures_option
+@_common
+def batch_cmd(**kw: Any) -> None:
+    """Run every record of folders, globs or a manifest with one settings file.
+
+    Each record is one task: 'intervalsysid run' into DIR/runs/RECORD/, its row of the
+    summary stored in DIR/tasks/ as soon as it finishes (a killed batch loses only the
+    records that were running; a rerun computes the others, tries failed ones again, and
+    reruns a record whose settings changed).  DIR/summary.csv, .html and .json: per record
+    the order, fits, stability verdicts and margins, widths and warnings.
+    """
+    from .batch import failed_row, find_records, write_summary
+    from .campaign import TaskStore, dask_executor, run_campaign
+    from .config import read_settings
+
+    say = _Say(kw["quiet"])
+    records = find_records(list(kw["sources"]), kw["manifest"])
+    settings: dict[str, Any] = {}
+    source = "the batch"
+    if kw["settings_file"] is not None:
+        settings = read_settings(kw["settings_file"])
+        source = str(kw["settings_file"])
+        if "data" in settings or "data_file" in settings:
+            raise InputError(
+                f"'{source}' names a data file: a batch gives each record's own; remove "
+                "'data' from the settings"
+            )
+    out = Path(kw["out_dir"])
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out '{out}' is a file: give a folder for the batch")
+    if out.is_dir() and any(out.iterdir()) and not (out / "tasks").is_dir():
+        raise InputError(
+            f"--out '{out}' holds files that are not a batch's: give a new folder, or the "
+            "folder of an earlier batch to resume it"
+        )
+    # Every record's settings are checked before any record runs.
+    merged: dict[str, dict[str, Any]] = {}
+    for r in records:
+        merged[r.name] = {**settings, **r.overrides}
+        where = source if not r.overrides else f"{source} with record '{r.name}' of the manifest"
+        defaults = _command_defaults(run_cmd, merged[r.name], where, data_key=False)
+        try:
+            run_cmd.make_context(
+                "run", [str(r.data), "--out", str(out / "runs" / r.name)], default_map=defaults
+            )
+        except click.exceptions.ClickException as exc:
+            raise InputError(
+                f"record '{r.name}': {' '.join(exc.format_message().split())} (give it in "
+                "--settings or the record's manifest entry)"
+            ) from None
+    store = TaskStore(out)
+    (out / "runs").mkdir(exist_ok=True)
+    local = kw["scheduler"] is None and kw["workers"] == 1
+    tasks = {
+        r.name: (
+            str(r.data),
+            merged[r.name],
+            source,
+            str(out / "runs" / r.name),
+            kw["figures"],
+            None if local else 1,
+            r.name,
+        )
+        for r in records
+    }
+    for r in records:  # a record whose settings changed since it was stored runs again
+        rec = store.get(r.name)
+        fp = _fingerprint(str(r.data), merged[r.name], kw["figures"])
+        if rec is not None and rec.get("status") == "ok" and rec["result"].get("fingerprint") != fp:
+            store.discard(r.name)
+    with say.bars() as bars:
+        bars.start("batch", len(tasks))
+
+        def step(done: int, total: int) -> None:
+            bars.step("batch", done, total)
+
+        if local:
+            report = run_campaign(tasks, batch_record, store, None, kw["resume"], True, step)
+        else:
+            with dask_executor(kw["workers"], kw["scheduler"]) as ex:
+                report = run_campaign(tasks, batch_record, store, ex, kw["resume"], True, step)
+    results, failures = store.results(), store.failures()
+    rows = [
+        {k: v for k, v in results[r.name].items() if k != "fingerprint"}
+        if r.name in results
+        else failed_row(r.name, failures.get(r.name, "not run"))
+        for r in records
+    ]
+    write_summary(out, rows, title=f"intervalsysid batch: {len(rows)} record(s)")
+    if not say.quiet:
+        say.console.print(report.summary())
+        for row in rows:
+            if row["status"] == "ok":
+                stable = [
+                    k[: -len(".stable")] for k, v in row.items() if k.endswith(".stable") and v
+                ]
+                say.console.print(
+                    f"{row['record']}: order {row['order']}, fit {_g(row['fit_percent_min'])} %, "
+                    f"robustly stable: {', '.join(stable) or 'none'}"
+                    + (f", {row['warnings']} warning(s)" if row["warnings"] else "")
+                )
+            else:
+                say.console.print(f"{row['record']}: failed: {row['error']}")
+        say.console.print(f"Wrote {out / 'summary.csv'} and {out / 'summary.html'}")
+    failed = sum(1 for row in rows if row["status"] != "ok")
+    if failed:
+        click.echo(f"warning: {failed} record(s) failed (see {out / 'summary.csv'})", err=True)
 
 
 @cli.command("analyze")

@@ -50,6 +50,7 @@ __all__ = [
     "dumps_json",
     "safe_stem",
     "write_json",
+    "write_text_atomic",
 ]
 
 MANIFEST = ".intervalsysid"
@@ -612,6 +613,29 @@ def atomic_output_dir(
 
 
 # ---------------------------------------------------------------------------- JSON
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` as a whole or not at all (a temporary file renamed over it).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> f = Path(tempfile.mkdtemp()) / "a.txt"
+    >>> write_text_atomic(f, "one"); write_text_atomic(f, "two"); f.read_text()
+    'two'
+    """
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def write_json(path: str | os.PathLike[str], record: Any) -> None:
     """Write ``record`` (JSON-ready) with a stable layout: same record, same bytes.
 

@@ -159,9 +159,15 @@ def response_space(
                 e[ch] = 1.0
                 cols.append(u2[:, i][:, None] * e[None, :])
     w = np.ones(q) if weights is None else np.asarray(weights, dtype=float)
-    M = np.column_stack([np.nan_to_num(col * w[None, :]).reshape(-1, order="F") for col in cols])
-    norms = np.linalg.norm(M, axis=0)
-    M = M[:, norms > 0] / norms[norms > 0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        M = np.column_stack([(col * w[None, :]).reshape(-1, order="F") for col in cols])
+        # A mode whose response overflows over the record (an unstable pole) is left out.
+        M = M[:, np.all(np.isfinite(M), axis=0)]
+        big = np.max(np.abs(M), axis=0) if M.size else np.zeros(0)
+        M = M[:, big > 0] / big[big > 0]
+    M /= np.linalg.norm(M, axis=0)
+    if M.shape[1] == 0:
+        return np.zeros((M.shape[0], 0))
     U, s, _ = np.linalg.svd(M, full_matrices=False)
     rank = int(np.sum(s > s[0] * max(M.shape) * np.finfo(float).eps)) if s.size else 0
     return U[:, :rank]
