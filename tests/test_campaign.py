@@ -137,3 +137,21 @@ def test_the_study_command_stores_resumes_and_summarises(run_cli, serial, tmp_pa
     assert r.code == 0 and "0 task(s) computed (0 failed), 3 found finished" in r.out
     r = run_cli("study", "--seeds", "5:2", "--out", tmp_path / "x")
     assert r.code == 2 and "--seeds 5:2 holds no seed" in r.err
+    r = run_cli("study", "--seeds", "0:1", "--levels", "0.9,1.5", "--out", tmp_path / "x")
+    assert r.code == 2 and "strictly between 0 and 1" in r.err
+    # With the calibrated families: their calibration curve, in the summary and a figure.
+    cal = ("study", "--seeds", "0:2", "--bootstrap", "20", "--calibration", "loo")
+    r = run_cli(*cal, "--workers", "1", "--levels", "0.8,0.95", "--out", tmp_path / "cal")
+    assert r.code == 0, r.err
+    assert "discrete_calibrated, stated -> delivered: 80 % ->" in r.out
+    table = json.loads((tmp_path / "cal" / "summary.json").read_text())["settings"]["1.0"]
+    curve = table["calibration_curve"]["discrete_calibrated"]
+    assert curve["levels"] == [0.8, 0.95] and curve["runs"] == 2
+    # At the run's own level (0.95) the curve is the membership count.
+    assert curve["coverage"][1] == table["families"]["discrete_calibrated"]["coverage"]
+    assert (tmp_path / "cal" / "calibration_curve.png").is_file()
+    stored = sorted(p.name for p in (tmp_path / "cal" / "tasks").iterdir())
+    assert stored == [
+        "noise-1.0-bootstrap-0000020-loo-leverage-seed-0000000.json",
+        "noise-1.0-bootstrap-0000020-loo-leverage-seed-0000001.json",
+    ]

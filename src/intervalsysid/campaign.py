@@ -38,6 +38,7 @@ from .errors import InputError
 from .outputs import dumps_json, write_text_atomic
 
 __all__ = [
+    "STUDY_LEVELS",
     "CampaignReport",
     "TaskStore",
     "dask_executor",
@@ -297,22 +298,33 @@ def dask_executor(
 
 
 # ---------------------------------------------------------------------------- the Mini-Mast study
-def minimast_seed(seed: int, bootstrap: int = 100, noise_scale: float = 1.0) -> dict[str, Any]:
+def minimast_seed(
+    seed: int,
+    bootstrap: int = 100,
+    noise_scale: float = 1.0,
+    calibration: str = "double",
+    correction: str = "leverage",
+) -> dict[str, Any]:
     """One task of the Mini-Mast coverage study: the demo on ``seed`` against the truth.
 
     ``noise_scale`` multiplies both noise levels of the benchmark (``docs/minimast.md``);
-    ``bootstrap`` is the calibrated families' (0: the paper's four families only).  Returns
-    per family whether the actual model's parameters lie in it, and the largest pole error
-    of the nominal model.
+    ``bootstrap`` is the calibrated families' (0: the paper's four families only), sized by
+    ``calibration`` (``"double"`` or ``"loo"``) from redraws restored by ``correction``
+    (``UncertaintySettings.residual_correction``).  Returns per family whether the actual
+    model's parameters lie in it, the largest pole error of the nominal model, and per
+    calibrated family what its calibration curve needs (``curves``: the actual parameters'
+    box ratio and the rule's ratios, :mod:`intervalsysid.families.calibration_curve`).
 
     Examples
     --------
     >>> out = minimast_seed(0, bootstrap=0)
-    >>> out["inside"]["discrete_structure2"], sorted(out["inside"])[0]
-    (True, 'continuous_structure1')
+    >>> out["inside"]["discrete_structure2"], sorted(out["inside"])[0], out["curves"]
+    (True, 'continuous_structure1', {})
     """
     from .examples import minimast
     from .examples.demo import minimast_demo, paper_bound
+    from .families.calibration_curve import box_ratio, calibration_ratios
+    from .families.continuous import continuous_parameters
     from .settings import BenchmarkSettings, UncertaintySettings
 
     bench = BenchmarkSettings(
@@ -322,22 +334,59 @@ def minimast_seed(seed: int, bootstrap: int = 100, noise_scale: float = 1.0) -> 
     )
     # One process per task: the campaign spreads the tasks over the cores (and a Dask
     # worker, a daemon process, may not start a pool of its own).
-    unc = UncertaintySettings(bound=paper_bound(), bootstrap=bootstrap, jobs=1)
+    unc = UncertaintySettings(
+        bound=paper_bound(),
+        bootstrap=bootstrap,
+        calibration=calibration,
+        residual_correction=correction,
+        jobs=1,
+    )
     run = minimast_demo(bench, unc=unc)
     membership = run.benchmark["membership"]
+    curves: dict[str, Any] = {}
+    if bootstrap:
+        res = run.result
+        actual = minimast.actual_system()
+        p = actual.parameters
+        truths = {
+            "discrete_calibrated": p,
+            "continuous_calibrated": continuous_parameters(
+                p, res.nominal.order, res.nominal.num_degree, actual.dt
+            ),
+        }
+        ratios = calibration_ratios(res)
+        for name, truth in truths.items():
+            k = res.calibration[name].factor
+            curves[name] = {
+                "truth_ratio": float(box_ratio(res.families[name], truth, k)),
+                "ratios": [float(x) for x in ratios[name]],
+            }
     return {
         "seed": int(seed),
         "noise_scale": float(noise_scale),
         "bootstrap": int(bootstrap),
+        "calibration": calibration,
+        "correction": correction,
         "inside": {name: bool(v["inside"]) for name, v in sorted(membership.items())},
         "max_pole_error": float(max(run.benchmark["pole_error"])),
+        "curves": curves,
     }
 
 
-def minimast_summary(store: TaskStore, keys: set[str] | None = None) -> dict[str, Any]:
+STUDY_LEVELS = (0.8, 0.9, 0.95, 0.99)
+"""The stated levels of the study's calibration curve (docs/calibration.md)."""
+
+
+def minimast_summary(
+    store: TaskStore,
+    keys: set[str] | None = None,
+    levels: tuple[float, ...] = STUDY_LEVELS,
+) -> dict[str, Any]:
     """The coverage table of a Mini-Mast study's store: per noise scale and family, the
     share of seeds whose actual model lies in the family, with its Monte Carlo standard
-    error; the median pole error; the failures counted.  It depends only on the tasks
+    error; the median pole error; the failures counted; with calibrated families, their
+    calibration curve at ``levels`` (``calibration_curve``: delivered coverage, its standard
+    error, the rank's promise, the median and needed factors).  It depends only on the tasks
     stored (read in key order), or on those of ``keys`` (one study of a shared store).
 
     Examples
@@ -352,6 +401,8 @@ def minimast_summary(store: TaskStore, keys: set[str] | None = None) -> dict[str
     ({'coverage': 1.0, 'standard_error': 0.0, 'seeds': 1}, 1)
     """
     import numpy as np
+
+    from .families.calibration_curve import calibration_curve
 
     by_scale: dict[str, list[dict[str, Any]]] = {}
     for key, res in store.results().items():
@@ -375,4 +426,13 @@ def minimast_summary(store: TaskStore, keys: set[str] | None = None) -> dict[str
             "median_max_pole_error": float(np.median([r["max_pole_error"] for r in runs])),
             "families": table,
         }
+        curves = {}
+        for fam in sorted({f for r in runs for f in r.get("curves", {})}):
+            with_curve = [r["curves"][fam] for r in runs if fam in r.get("curves", {})]
+            curve = calibration_curve(
+                [c["truth_ratio"] for c in with_curve], [c["ratios"] for c in with_curve], levels
+            )
+            curves[fam] = curve.to_dict()
+        if curves:
+            out["settings"][scale]["calibration_curve"] = curves
     return out

@@ -554,6 +554,28 @@ def orders_cmd(**kw: Any) -> None:
     help="Redraws of each seed's calibrated families (0: the paper's four families only).",
 )
 @click.option(
+    "--calibration",
+    type=click.Choice(["double", "loo"]),
+    default="double",
+    show_default=True,
+    help="Width rule of the calibrated families: double bootstrap or leave-one-out.",
+)
+@click.option(
+    "--residual-correction",
+    type=click.Choice(["leverage", "linear", "none"]),
+    default="leverage",
+    show_default=True,
+    help="How the redraws restore what the fit absorbed (docs/calibration.md).",
+)
+@click.option(
+    "--levels",
+    "levels_text",
+    default="0.8,0.9,0.95,0.99",
+    show_default=True,
+    metavar="L[,L...]",
+    help="Stated levels of the calibration curve (each in (0, 1)).",
+)
+@click.option(
     "--out",
     "store_dir",
     required=True,
@@ -584,8 +606,9 @@ def study_cmd(**kw: Any) -> None:
 
     Every seed is one task, stored as soon as it finishes in DIR/tasks/ (a killed study
     loses only the seeds that were running; a rerun computes only the others, and tries
-    failed ones again; stores of shards merge).  The table and DIR/summary.json depend only
-    on the seeds stored.
+    failed ones again; stores of shards merge).  The table, DIR/summary.json and, with the
+    calibrated families, their calibration curve (DIR/calibration_curve.png/.svg) depend
+    only on the seeds stored.
     """
     from .campaign import (
         TaskStore,
@@ -612,9 +635,18 @@ def study_cmd(**kw: Any) -> None:
         ) from None
     if any(not (0 < x < 1e6) for x in scales):
         raise InputError("--noise-scales must be positive (multiples of the benchmark's noise)")
+    try:
+        levels = tuple(float(x) for x in kw["levels_text"].split(","))
+    except ValueError:
+        raise InputError(
+            f"--levels {kw['levels_text']!r} is not a list of numbers: e.g. 0.8,0.9,0.95"
+        ) from None
+    if not all(0 < x < 1 for x in levels):
+        raise InputError(f"--levels {kw['levels_text']} must lie strictly between 0 and 1")
     store = TaskStore(kw["store_dir"])
+    cal, corr, boot = kw["calibration"], kw["residual_correction"], kw["bootstrap"]
     tasks = {
-        task_key("noise", x, "bootstrap", kw["bootstrap"], "seed", s): (s, kw["bootstrap"], x)
+        task_key("noise", x, "bootstrap", boot, cal, corr, "seed", s): (s, boot, x, cal, corr)
         for x in scales
         for s in range(lo, hi)
     }
@@ -631,8 +663,17 @@ def study_cmd(**kw: Any) -> None:
             with dask_executor(workers, kw["scheduler"]) as ex:
                 report = run_campaign(tasks, minimast_seed, store, ex, kw["resume"], True, step)
     keep = set(tasks)
-    summary = minimast_summary(store, keys=keep)
+    summary = minimast_summary(store, keys=keep, levels=levels)
     write_json(store.folder / "summary.json", summary)
+    curves = {
+        f"noise x{float(scale):g}": table["calibration_curve"]
+        for scale, table in summary["settings"].items()
+        if "calibration_curve" in table
+    }
+    if curves:
+        from .report.figures import calibration_curve_figure, save_figure
+
+        save_figure(calibration_curve_figure(curves), store.folder / "calibration_curve")
     if not say.quiet:
         say.console.print(report.summary())
         for scale, table in summary["settings"].items():
@@ -641,6 +682,14 @@ def study_cmd(**kw: Any) -> None:
                 for name, v in table["families"].items()
             )
             say.console.print(f"noise x{scale}: {table['seeds']} seeds; inside: {rows}")
+            for fam, c in table.get("calibration_curve", {}).items():
+                cells = ", ".join(
+                    f"{100 * lv:g} % -> {100 * cv:.1f} % (SE {100 * se:.1f})"
+                    for lv, cv, se in zip(
+                        c["levels"], c["coverage"], c["standard_error"], strict=True
+                    )
+                )
+                say.console.print(f"  {fam}, stated -> delivered: {cells}")
         if summary["failed"]:
             say.console.print(f"warning: {summary['failed']} seed(s) failed (see DIR/tasks)")
 
