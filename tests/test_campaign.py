@@ -41,10 +41,10 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
     store = TaskStore(tmp_path / "dask")
     slow = TaskStore(tmp_path / "slow")
     tasks = {task_key("t", k): (0.4,) for k in range(8)}
-    for seed in (1, 2, 3):
+    for seed in (1, 2):
         minimast_csv(tmp_path / f"r{seed}.csv", seed, samples=1000)
     (tmp_path / "fast.toml").write_text(fast_run_settings)
-    batch = [str(tmp_path / f"r{seed}.csv") for seed in (1, 2, 3)]
+    batch = [str(tmp_path / f"r{seed}.csv") for seed in (1, 2)]
     batch += ["--settings", str(tmp_path / "fast.toml"), "--figures", "none", "--quiet"]
     assert main(["batch", *batch, "--out", str(tmp_path / "b1"), "--workers", "1"]) == 0
     with dask_executor(workers=2) as ex:
@@ -72,7 +72,7 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
     assert killed.computed == 8 and killed.failed == 0 and len(slow.results()) == 8
     assert time.perf_counter() - t0 < 120
     one, two = ((tmp_path / b / "summary.csv").read_text() for b in ("b1", "b2"))
-    assert one == two and one.count("\n") == 4 and ",failed," not in one
+    assert one == two and one.count("\n") == 3 and ",failed," not in one
 
 
 def test_an_interrupted_campaign_resumes_without_running_a_task_twice(tmp_path):

@@ -268,7 +268,14 @@ def failed_row(name: str, error: str) -> dict[str, Any]:
 
 def summary_columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """The table's columns: the fixed ones of :func:`summary_row`, then every family's
-    (stability, margin, width) in the order of the families' names."""
+    (stability, margin, width) in the order of the families' names.
+
+    Examples
+    --------
+    >>> cols = summary_columns([{"record": "a", "z_family.margin": 1.0, "a_family.stable": True}])
+    >>> cols[:2], cols[-2:]
+    (['record', 'status'], ['a_family.stable', 'z_family.margin'])
+    """
     fixed = [
         "record", "status", "error", "samples", "inputs", "outputs", "order", "num_degree",
         "fit_percent_min", "fit_cv_percent_min", "warnings", "first_warning",

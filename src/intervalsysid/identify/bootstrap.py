@@ -498,7 +498,7 @@ def bootstrap_nominal(
     inner: int = 0,
     inner_for: int = 0,
     executor: Executor | None = None,
-    correction: str = "none",
+    correction: str = "leverage",
 ) -> BootstrapDraws:
     """``B`` redraws of a SISO record, each re-identified with the nominal model's settings.
 
