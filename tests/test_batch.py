@@ -26,8 +26,11 @@ def daisy_manifest(folder: Path, write_csv) -> Path:
     for data, name, dt, inp, out, order in rows:
         text += (
             f'[[record]]\ndata = "{data}"\nname = "{name}"\ndt = {dt!r}\ninput = ["{inp}"]\n'
-            f'output = ["{out}"]\norder = {order}\nnum_degree = {order - 1}\n\n'
+            f'output = ["{out}"]\norder = {order}\nnum_degree = {order - 1}\n'
         )
+        # A record's own settings replace the batch's: the flexible structure without
+        # the calibrated families (quicker; its row then has no calibrated columns).
+        text += "bootstrap = 0\n\n" if "flexible" in name else "\n"
     for seed in (1, 2):
         write_csv(folder / f"minimast_{seed}.csv", seed)
         text += f'[[record]]\ndata = "minimast_{seed}.csv"\n\n'

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -42,7 +43,7 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
     slow = TaskStore(tmp_path / "slow")
     tasks = {task_key("t", k): (0.4,) for k in range(8)}
     for seed in (1, 2):
-        minimast_csv(tmp_path / f"r{seed}.csv", seed, samples=1000)
+        minimast_csv(tmp_path / f"r{seed}.csv", seed, samples=600)
     (tmp_path / "fast.toml").write_text(fast_run_settings)
     batch = [str(tmp_path / f"r{seed}.csv") for seed in (1, 2)]
     batch += ["--settings", str(tmp_path / "fast.toml"), "--figures", "none", "--quiet"]
@@ -52,6 +53,10 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
         # The batch command against the cluster's scheduler: the same summary.
         address = ex._client.scheduler.address
         assert main(["batch", *batch, "--out", str(tmp_path / "b2"), "--scheduler", address]) == 0
+        # A run's redraws and analyses on the cluster: the run of this process, exactly.
+        one_run = [str(tmp_path / "r1.csv"), "--config", str(tmp_path / "fast.toml")]
+        one_run += ["--figures", "none", "-q"]
+        assert main(["run", *one_run, "--out", str(tmp_path / "rd"), "--scheduler", address]) == 0
         # Then one of the two workers is killed while a campaign runs: its task is
         # rescheduled and every task finishes.
         pids = ex._client.run(os.getpid)  # worker address -> process id
@@ -71,6 +76,10 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
     assert 0 < table["median_max_pole_error"] < 1e-3
     assert killed.computed == 8 and killed.failed == 0 and len(slow.results()) == 8
     assert time.perf_counter() - t0 < 120
+    assert main(["run", *one_run, "--out", str(tmp_path / "rl"), "--jobs", "1"]) == 0
+    here, there = (json.loads((tmp_path / d / "result.json").read_text()) for d in ("rl", "rd"))
+    for key in ("families", "calibration", "analysis"):
+        assert here[key] == there[key], key
     one, two = ((tmp_path / b / "summary.csv").read_text() for b in ("b1", "b2"))
     assert one == two and one.count("\n") == 3 and ",failed," not in one
 

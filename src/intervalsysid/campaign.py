@@ -276,7 +276,13 @@ def dask_executor(
     from .parallel import JOBS_ENV, default_jobs
 
     if scheduler:
-        client = Client(scheduler, set_as_default=False)
+        try:
+            client = Client(scheduler, set_as_default=False, timeout=20)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(
+                f"cannot reach the Dask scheduler at '{scheduler}' ({' '.join(str(exc).split())}): "
+                "check the address (tcp://HOST:PORT) and that the scheduler runs"
+            ) from None
         cluster = None
     else:
         n = int(workers or default_jobs())

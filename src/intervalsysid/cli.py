@@ -56,7 +56,9 @@ def _common(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 # Options that say how to run, not what to compute: never part of the recorded settings.
-_RUN_CONTROL = {"out", "force", "quiet", "timings", "config", "debug", "jobs", "figures"}
+_RUN_CONTROL = {
+    "out", "force", "quiet", "timings", "config", "debug", "jobs", "figures", "scheduler",
+}  # fmt: skip
 
 
 def _load_config(ctx: click.Context, param: click.Parameter, value: Path | None) -> None:
@@ -442,12 +444,30 @@ def identify_cmd(**kw: Any) -> None:
     DataSettings, IdentifySettings, UncertaintySettings, required=("order",), auto_order=True
 )
 @_jobs_option
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run the bootstrap's redraws and the families' analyses on this Dask cluster "
+    "(e.g. tcp://10.0.0.5:8786; the result is the same as here).",
+)
 @_figures_option
 @_out_options
 @_config_option
 @_common
 def run_cmd(**kw: Any) -> None:
     """The whole method on a record: nominal model, error spectrum, interval families."""
+    if kw["scheduler"] is None:
+        _run_record(kw, None)
+        return
+    from .campaign import dask_executor
+
+    with dask_executor(scheduler=kw["scheduler"]) as ex:
+        _run_record(kw, ex)
+
+
+def _run_record(kw: dict[str, Any], executor: Any) -> None:
+    """``run``'s work, its redraws and analyses on ``executor`` (None: a pool of its own)."""
     from .pipeline import quantify
     from .run_folder import RunSettings, figure_count, write_run
 
@@ -469,10 +489,12 @@ def run_cmd(**kw: Any) -> None:
             from .multichannel import quantify_multichannel
 
             result = quantify_multichannel(
-                records, settings.identify, unc, timer, progress=bars.step
+                records, settings.identify, unc, timer, progress=bars.step, executor=executor
             )
         else:
-            result = quantify(records[0], settings.identify, unc, timer, progress=bars.step)
+            result = quantify(
+                records[0], settings.identify, unc, timer, progress=bars.step, executor=executor
+            )
         with timer.stage("write outputs"):
             bars.start("figures", figure_count(result) if kw["figures"] != "none" else 0)
             write_run(
