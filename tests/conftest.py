@@ -16,6 +16,14 @@ matplotlib.use("Agg")
 # pass jobs explicitly), instead of pools that contend with the other runners.
 if "PYTEST_XDIST_WORKER" in os.environ:
     os.environ.setdefault("INTERVALSYSID_JOBS", "1")
+    # And one BLAS thread in each, as the command line runs (cli.main): two runners with two
+    # BLAS threads each on two cores contend (the suite took 311 s instead of 253 s in CI,
+    # where nothing sets OPENBLAS_NUM_THREADS).  Process pools started by a test inherit it.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
 
 # Deterministic property tests by default (the same examples on every run); a longer,
 # exploring fuzz run: ``python -m pytest tests/test_fuzz.py --fuzz-examples 20000``.

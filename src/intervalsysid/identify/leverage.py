@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import solve_triangular
 from scipy.signal import lfilter
 
 __all__ = [
@@ -92,7 +93,7 @@ def response_space(
     Returns
     -------
     ndarray, shape (N q, r)
-        Orthonormal columns (an SVD's, of rank ``r``).
+        Orthonormal columns spanning the changes (``r`` their numerical rank).
 
     Examples
     --------
@@ -168,9 +169,16 @@ def response_space(
     M /= np.linalg.norm(M, axis=0)
     if M.shape[1] == 0:
         return np.zeros((M.shape[0], 0))
-    U, s, _ = np.linalg.svd(M, full_matrices=False)
-    rank = int(np.sum(s > s[0] * max(M.shape) * np.finfo(float).eps)) if s.size else 0
-    return U[:, :rank]
+    # The rank and a basis from the Gram matrix's eigenvectors, made orthonormal to
+    # rounding by one Cholesky step (CholeskyQR): a tall SVD or QR costs ten times more
+    # (1.3 s and 0.7 s for the 2 x 6 modal benchmark's 49 152 x 102).
+    evals, evecs = np.linalg.eigh(M.T @ M)
+    keep = evals > max(float(evals[-1]), 0.0) * 1e-10
+    if not np.any(keep):
+        return np.zeros((M.shape[0], 0))
+    basis = (M @ evecs[:, keep]) / np.sqrt(evals[keep])
+    chol = np.linalg.cholesky(basis.T @ basis)
+    return np.asarray(solve_triangular(chol, basis.T, lower=True).T)
 
 
 def kept_power(y_e: NDArray[np.float64], kept: NDArray[np.float64]) -> float:
@@ -200,14 +208,16 @@ def _kept_shares(
     Exact for the surrogates, except at the zero and Nyquist bins (whose phase is fixed).
     """
     X = spectrum * w[None, :]
-    v = np.einsum("jlc,jl->jc", G.conj(), X)
+    v = np.sum(G.conj() * X[:, :, None], axis=1)  # (bins, r)
     both = np.full(X.shape[0], 2.0)  # the two-sided sum: bin j and its mirror -j
     both[0] = 1.0
     if n_s % 2 == 0:
         both[-1] = 1.0
-    M = np.real(np.einsum("j,jc,jd->cd", both, v, v.conj()))
-    moved = np.einsum("klc,kc->kl", G, v)
-    back = np.real(np.einsum("klc,cd,kld->kl", G, M, G.conj()))
+    M = np.real((both[:, None] * v).T @ v.conj())
+    moved = np.sum(G * v[:, None, :], axis=-1)
+    # G_k M G_k^H per bin and output, by one matrix product (not a three-operand einsum:
+    # 300 million products for the 2 x 6 modal benchmark, seconds instead of a tenth).
+    back = np.real(np.sum((G @ M) * G.conj(), axis=-1))
     P = np.abs(X) ** 2
     with np.errstate(invalid="ignore", divide="ignore"):
         kept = (P - 2.0 * np.real(X.conj() * moved) + back) / P
