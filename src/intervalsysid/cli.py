@@ -552,6 +552,31 @@ def orders_cmd(**kw: Any) -> None:
     say.timings(timer, kw["timings"])
 
 
+def _run_tasks(
+    say: _Say,
+    label: str,
+    tasks: dict[str, tuple[Any, ...]],
+    fn: Any,
+    store: Any,
+    kw: dict[str, Any],
+) -> Any:
+    """A command's campaign (``study``, ``batch``) with its progress bar: here, one task
+    after the other, with ``--workers 1``; else on a local Dask cluster or ``--scheduler``.
+    Failed tasks of an earlier run are tried again."""
+    from .campaign import dask_executor, run_campaign
+
+    with say.bars() as bars:
+        bars.start(label, len(tasks))
+
+        def step(done: int, total: int) -> None:
+            bars.step(label, done, total)
+
+        if kw["scheduler"] is None and kw["workers"] == 1:
+            return run_campaign(tasks, fn, store, None, kw["resume"], True, step)
+        with dask_executor(kw["workers"], kw["scheduler"]) as ex:
+            return run_campaign(tasks, fn, store, ex, kw["resume"], True, step)
+
+
 @cli.command("study")
 @click.option(
     "--seeds",
@@ -634,10 +659,8 @@ def study_cmd(**kw: Any) -> None:
     """
     from .campaign import (
         TaskStore,
-        dask_executor,
         minimast_seed,
         minimast_summary,
-        run_campaign,
         task_key,
     )
     from .outputs import write_json
@@ -672,18 +695,7 @@ def study_cmd(**kw: Any) -> None:
         for x in scales
         for s in range(lo, hi)
     }
-    workers = kw["workers"]
-    with say.bars() as bars:
-        bars.start("study", len(tasks))
-
-        def step(done: int, total: int) -> None:
-            bars.step("study", done, total)
-
-        if kw["scheduler"] is None and workers == 1:
-            report = run_campaign(tasks, minimast_seed, store, None, kw["resume"], True, step)
-        else:
-            with dask_executor(workers, kw["scheduler"]) as ex:
-                report = run_campaign(tasks, minimast_seed, store, ex, kw["resume"], True, step)
+    report = _run_tasks(say, "study", tasks, minimast_seed, store, kw)
     keep = set(tasks)
     summary = minimast_summary(store, keys=keep, levels=levels)
     write_json(store.folder / "summary.json", summary)
@@ -718,12 +730,12 @@ def study_cmd(**kw: Any) -> None:
 
 def batch_record(
     data: str,
-    settings: dict[str, Any],
-    source: str,
+    defaults: dict[str, Any],
     folder: str,
     figures: str,
     jobs: int | None,
     name: str,
+    fingerprint: str,
 ) -> dict[str, Any]:
     """One task of ``intervalsysid batch``: ``intervalsysid run`` on one record into its own
     folder (exactly as the command runs it: the same checks, the same atomic writing), and
@@ -735,7 +747,8 @@ def batch_record(
 
     from .batch import summary_row
 
-    defaults = _command_defaults(run_cmd, settings, source, data_key=False)
+    # ``defaults``: the record's settings mapped onto run's options (_command_defaults, as
+    # checked by the batch before any record ran).
     # --force replaces only an earlier result of this tool (a retried or re-run record's).
     args = [data, "--out", folder, "--quiet", "--force", "--figures", figures]
     if jobs is not None:
@@ -751,7 +764,7 @@ def batch_record(
             )
         except click.exceptions.ClickException as exc:
             raise InputError(" ".join(exc.format_message().split())) from None
-    return {**summary_row(name, folder), "fingerprint": _fingerprint(data, settings, figures)}
+    return {**summary_row(name, folder), "fingerprint": fingerprint}
 
 
 def _fingerprint(data: str, settings: dict[str, Any], figures: str) -> str:
@@ -819,7 +832,7 @@ def batch_cmd(**kw: Any) -> None:
     the order, fits, stability verdicts and margins, widths and warnings.
     """
     from .batch import failed_row, find_records, write_summary
-    from .campaign import TaskStore, dask_executor, run_campaign
+    from .campaign import TaskStore
     from .config import read_settings
 
     say = _Say(kw["quiet"])
@@ -842,15 +855,20 @@ def batch_cmd(**kw: Any) -> None:
             f"--out '{out}' holds files that are not a batch's: give a new folder, or the "
             "folder of an earlier batch to resume it"
         )
-    # Every record's settings are checked before any record runs.
-    merged: dict[str, dict[str, Any]] = {}
+    # Every record's settings are checked (and mapped onto run's options) before any record
+    # runs; what a record is computed from is its fingerprint.
+    defaults: dict[str, dict[str, Any]] = {}
+    prints: dict[str, str] = {}
     for r in records:
-        merged[r.name] = {**settings, **r.overrides}
+        merged = {**settings, **r.overrides}
         where = source if not r.overrides else f"{source} with record '{r.name}' of the manifest"
-        defaults = _command_defaults(run_cmd, merged[r.name], where, data_key=False)
+        defaults[r.name] = _command_defaults(run_cmd, merged, where, data_key=False)
+        prints[r.name] = _fingerprint(str(r.data), merged, kw["figures"])
         try:
             run_cmd.make_context(
-                "run", [str(r.data), "--out", str(out / "runs" / r.name)], default_map=defaults
+                "run",
+                [str(r.data), "--out", str(out / "runs" / r.name)],
+                default_map=defaults[r.name],
             )
         except click.exceptions.ClickException as exc:
             raise InputError(
@@ -863,31 +881,24 @@ def batch_cmd(**kw: Any) -> None:
     tasks = {
         r.name: (
             str(r.data),
-            merged[r.name],
-            source,
+            defaults[r.name],
             str(out / "runs" / r.name),
             kw["figures"],
-            None if local else 1,
+            None if local else 1,  # on a cluster each run has one process
             r.name,
+            prints[r.name],
         )
         for r in records
     }
     for r in records:  # a record whose settings changed since it was stored runs again
         rec = store.get(r.name)
-        fp = _fingerprint(str(r.data), merged[r.name], kw["figures"])
-        if rec is not None and rec.get("status") == "ok" and rec["result"].get("fingerprint") != fp:
+        if (
+            rec is not None
+            and rec.get("status") == "ok"
+            and rec["result"].get("fingerprint") != prints[r.name]
+        ):
             store.discard(r.name)
-    with say.bars() as bars:
-        bars.start("batch", len(tasks))
-
-        def step(done: int, total: int) -> None:
-            bars.step("batch", done, total)
-
-        if local:
-            report = run_campaign(tasks, batch_record, store, None, kw["resume"], True, step)
-        else:
-            with dask_executor(kw["workers"], kw["scheduler"]) as ex:
-                report = run_campaign(tasks, batch_record, store, ex, kw["resume"], True, step)
+    report = _run_tasks(say, "batch", tasks, batch_record, store, kw)
     results, failures = store.results(), store.failures()
     rows = [
         {k: v for k, v in results[r.name].items() if k != "fingerprint"}
