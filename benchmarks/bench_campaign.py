@@ -39,8 +39,8 @@ def one(workers: int, seeds: int, bootstrap: int, folder: Path) -> dict:
         TaskStore,
         dask_executor,
         minimast_seed,
-        minimast_summary,
         run_campaign,
+        study_summary,
         task_key,
     )
 
@@ -76,7 +76,7 @@ def one(workers: int, seeds: int, bootstrap: int, folder: Path) -> dict:
         "overhead_share": overhead / mean,
         "client_per_task": spent[0] / len(task_times),
         "failed": report.failed,
-        "summary": minimast_summary(store),
+        "summary": study_summary(store),
     }
 
 

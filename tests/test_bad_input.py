@@ -969,6 +969,28 @@ CASES = [
         lambda f: _identify_archive(f.mat("sp.mat", u=_sparse_eye(50), y=RNG.standard_normal(50))),
         "is a sparse matrix",
     ),
+    # --- campaigns (study, merge-stores)
+    Case(
+        "study: unknown family",
+        lambda f: ["study", "--families", "discrete_structure9"],
+        "discrete_structure9 is not a family of the study",
+    ),
+    Case("study: no seed", lambda f: ["study", "--seeds", "5:2"], "--seeds 5:2 holds no seed"),
+    Case(
+        "merge-stores: not a store",
+        lambda f: ["merge-stores", f.folder("shard", **{"a.txt": "x"})],
+        "is not a campaign's store (no tasks/ folder)",
+    ),
+    Case(
+        "merge-stores: foreign output folder",
+        lambda f: [
+            "merge-stores",
+            (f.folder("sh"), f.folder("sh/tasks"))[0],
+            "--out",
+            f.folder("mine", **{"notes.txt": "mine"}),
+        ],
+        "holds files that are not a campaign's",
+    ),
 ]
 
 

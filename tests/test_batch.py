@@ -10,33 +10,40 @@ import pytest
 
 from intervalsysid import examples
 from intervalsysid.batch import find_records, read_manifest, summary_row
+from intervalsysid.campaign import TaskStore
 from intervalsysid.errors import InputError
 
 
 def daisy_manifest(folder: Path, write_csv) -> Path:
-    """The three DaISy records (docs/real-data.md) and two Mini-Mast records."""
-    rows = [
-        (examples.robot_arm_path(), "robot arm", 1.0, "robot_arm_dat:1", "robot_arm_dat:2", 6),
-        (examples.cd_player_arm_path(), "CD player 1->1", 1.0, "CD_player_arm_dat:1",
-         "CD_player_arm_dat:3", 8),
-        (examples.flexible_structure_path(), "../flexible structure", 1 / 1024,
-         "flexible_structure_dat:1", "flexible_structure_dat:3", 8),
-    ]  # fmt: skip
+    """The three DaISy records of the shipped manifest (docs/real-data.md) and two
+    Mini-Mast records."""
     text = ""
-    for data, name, dt, inp, out, order in rows:
-        text += (
-            f'[[record]]\ndata = "{data}"\nname = "{name}"\ndt = {dt!r}\ninput = ["{inp}"]\n'
-            f'output = ["{out}"]\norder = {order}\nnum_degree = {order - 1}\n'
-        )
-        # A record's own settings replace the batch's: the flexible structure without
-        # the calibrated families (quicker; its row then has no calibrated columns).
-        text += "bootstrap = 0\n\n" if "flexible" in name else "\n"
+    for rec in read_manifest(examples.daisy_batch_path()):
+        flexible = "flexible" in rec.name
+        # A name that would climb out of runs/ (it must be sanitised).
+        name = "../flexible structure" if flexible else rec.name
+        text += f'[[record]]\ndata = "{rec.data}"\nname = "{name}"\n'
+        settings = dict(rec.overrides)
+        # Strictly proper, whatever the settings file (fast.toml's num_degree is Mini-Mast's).
+        settings.setdefault("num_degree", settings["order"] - 1)
+        if flexible:  # quicker: the order the diagram's rule suggests, no calibrated family
+            settings.update(
+                order=8, num_degree=7, bootstrap=0
+            )  # (its row has no calibrated columns)
+        text += "".join(f"{k} = {json.dumps(v)}\n" for k, v in settings.items()) + "\n"
     for seed in (1, 2):
         write_csv(folder / f"minimast_{seed}.csv", seed)
         text += f'[[record]]\ndata = "minimast_{seed}.csv"\n\n'
     path = folder / "manifest.toml"
     path.write_text(text)
     return path
+
+
+def test_the_shipped_daisy_manifest_names_the_three_records():
+    records = read_manifest(examples.daisy_batch_path())
+    assert [r.name for r in records] == ["robot_arm", "CD_player_1-_1", "flexible_structure"]
+    assert all(r.data.is_file() for r in records)
+    assert [r.overrides["order"] for r in records] == [6, 8, 20]
 
 
 @pytest.fixture(scope="module")
@@ -105,6 +112,29 @@ def test_the_rows_come_from_the_run_folders_alone(batch):
     row = summary_row("minimast_1", out / "runs" / "minimast_1")
     stored = json.loads((out / "tasks" / "minimast_1.json").read_text())["result"]
     assert {k: v for k, v in stored.items() if k != "fingerprint"} == row
+
+
+def test_merged_shards_of_a_batch_hold_its_tasks_and_run_folders(batch, run_cli, tmp_path):
+    _, out, _, _ = batch
+    merged = tmp_path / "merged"
+    r = run_cli("merge-stores", out, "--out", merged)
+    assert r.code == 0, r.err
+    assert "5 task(s) and 4 run folder(s) added" in r.out  # the failed record has no folder
+    runs = sorted(p.name for p in (out / "runs").iterdir() if p.is_dir())
+    assert sorted(p.name for p in (merged / "runs").iterdir()) == runs
+    for name in runs:
+        a, b = (d / "runs" / name / "result.json" for d in (out, merged))
+        assert a.read_bytes() == b.read_bytes()
+    assert TaskStore(merged).results() == TaskStore(out).results()
+    again = run_cli("merge-stores", out, "--out", merged)
+    assert again.code == 0 and "0 task(s) added" in again.out  # nothing twice
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    r = run_cli("merge-stores", out, "--out", tmp_path / "other")
+    assert r.code == 2 and "not a campaign's" in r.err
+    assert [p.name for p in (tmp_path / "other").iterdir()] == ["notes.txt"]
+    r = run_cli("merge-stores", tmp_path / "other", "--out", merged)
+    assert r.code == 2 and "no tasks/ folder" in r.err
 
 
 def test_a_rerun_resumes_and_a_changed_setting_reruns_its_record(batch, run_cli):

@@ -38,13 +38,17 @@ from .errors import InputError
 from .outputs import dumps_json, write_text_atomic
 
 __all__ = [
+    "STUDY_BENCHMARKS",
+    "STUDY_FAMILIES",
     "STUDY_LEVELS",
     "CampaignReport",
+    "DaskExecutor",
     "TaskStore",
     "dask_executor",
     "minimast_seed",
-    "minimast_summary",
+    "modal_seed",
     "run_campaign",
+    "study_summary",
     "task_key",
 ]
 
@@ -248,6 +252,29 @@ def run_campaign(
     return CampaignReport(found, count, failed, time.perf_counter() - t0)
 
 
+class DaskExecutor(Executor):
+    """A Dask client's :class:`~concurrent.futures.Executor` (tasks impure, retried
+    ``retries`` times), which can also place a value on every worker once (:meth:`share`).
+
+    ``client`` is the :class:`distributed.Client` (its ``scheduler.address``, ``run``).
+    """
+
+    def __init__(self, client: Any, retries: int = 2) -> None:
+        self.client = client
+        self._executor = client.get_executor(retries=retries, pure=False)
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        """Run ``fn(*args, **kwargs)`` on a worker (a shared value given as its future)."""
+        return self._executor.submit(fn, *args, **kwargs)  # type: ignore[no-any-return]
+
+    def share(self, value: Any) -> Any:
+        """``value`` on every worker, once: a future that a task's arguments may hold."""
+        return self.client.scatter(value, broadcast=True, hash=False)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._executor.shutdown(wait=wait)
+
+
 @contextmanager
 def dask_executor(
     workers: int | None = None, scheduler: str | None = None, retries: int = 2
@@ -291,12 +318,15 @@ def dask_executor(
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            # Its HTTP server (metrics, health) on a free port, not 8787: two campaigns on
+            # one machine (or a test runner beside a study) must not collide or warn.
+            scheduler_kwargs={"dashboard_address": ":0"},
             # One BLAS thread and one process per task: the cluster is the parallelism.
             env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", JOBS_ENV: "1"},
         )
         client = Client(cluster, set_as_default=False)
     try:
-        yield client.get_executor(retries=retries, pure=False)
+        yield DaskExecutor(client, retries)
     finally:
         client.close()
         if cluster is not None:
@@ -304,22 +334,38 @@ def dask_executor(
 
 
 # ---------------------------------------------------------------------------- the Mini-Mast study
+def _double_settings(calibration_draws: int | None, inner: int | None) -> dict[str, int]:
+    """The double bootstrap's sizes a study asked for (None: ``run``'s defaults)."""
+    out = {}
+    if calibration_draws is not None:
+        out["calibration_draws"] = int(calibration_draws)
+    if inner is not None:
+        out["inner_bootstrap"] = int(inner)
+    return out
+
+
 def minimast_seed(
     seed: int,
     bootstrap: int = 100,
     noise_scale: float = 1.0,
     calibration: str = "double",
     correction: str = "leverage",
+    calibration_draws: int | None = None,
+    inner: int | None = None,
+    samples: int | None = None,
 ) -> dict[str, Any]:
     """One task of the Mini-Mast coverage study: the demo on ``seed`` against the truth.
 
-    ``noise_scale`` multiplies both noise levels of the benchmark (``docs/minimast.md``);
-    ``bootstrap`` is the calibrated families' (0: the paper's four families only), sized by
-    ``calibration`` (``"double"`` or ``"loo"``) from redraws restored by ``correction``
+    The record has ``samples`` samples (default the demo's 2000); ``noise_scale``
+    multiplies both noise levels of the benchmark (``docs/minimast.md``); ``bootstrap`` is
+    the calibrated families' (0: the paper's four families only), sized by ``calibration``
+    (``"double"`` or ``"loo"``; the double bootstrap's ``calibration_draws`` redraws each
+    redrawn ``inner`` times, default ``run``'s) from redraws restored by ``correction``
     (``UncertaintySettings.residual_correction``).  Returns per family whether the actual
     model's parameters lie in it, the largest pole error of the nominal model, and per
     calibrated family what its calibration curve needs (``curves``: the actual parameters'
-    box ratio and the rule's ratios, :mod:`intervalsysid.families.calibration_curve`).
+    box ratio and the rule's ratios,
+    :mod:`intervalsysid.families.calibration_curve`).
 
     Examples
     --------
@@ -335,6 +381,7 @@ def minimast_seed(
 
     bench = BenchmarkSettings(
         seed=int(seed),
+        samples=int(samples or BenchmarkSettings().samples),
         process_noise=minimast.PROCESS_NOISE_STD * noise_scale,
         measurement_noise=minimast.MEASUREMENT_NOISE_STD * noise_scale,
     )
@@ -346,6 +393,7 @@ def minimast_seed(
         calibration=calibration,
         residual_correction=correction,
         jobs=1,
+        **_double_settings(calibration_draws, inner),
     )
     run = minimast_demo(bench, unc=unc)
     membership = run.benchmark["membership"]
@@ -382,18 +430,156 @@ def minimast_seed(
 STUDY_LEVELS = (0.8, 0.9, 0.95, 0.99)
 """The stated levels of the study's calibration curve (docs/calibration.md)."""
 
+STUDY_FAMILIES = (
+    "discrete_structure1",
+    "discrete_structure2",
+    "continuous_structure1",
+    "continuous_structure2",
+    "discrete_calibrated",
+    "continuous_calibrated",
+)
+"""The families a study measures, in the order its table shows them."""
 
-def minimast_summary(
+STUDY_BENCHMARKS = ("minimast", "modal")
+"""The built-in benchmarks of ``intervalsysid study``: the paper's Mini-Mast (SISO) and the
+modal benchmark (2 shakers, 6 accelerometers; :mod:`intervalsysid.examples.modal`)."""
+
+
+# ---------------------------------------------------------------------------- the modal study
+def modal_seed(
+    seed: int,
+    bootstrap: int = 100,
+    noise_scale: float = 1.0,
+    calibration: str = "double",
+    correction: str = "leverage",
+    calibration_draws: int | None = None,
+    inner: int | None = None,
+    samples: int | None = None,
+    order: int = 10,
+) -> dict[str, Any]:
+    """One task of the modal-benchmark (2 x 6) coverage study: a record against the truth.
+
+    The record of :func:`intervalsysid.examples.modal.generate` (``samples``, default the
+    benchmark's 8192; both noise levels times ``noise_scale``), the interval model of
+    ``order`` with the defaults of ``run`` (the H1 spectrum, automatic ranges, SK weighting,
+    ``bootstrap`` redraws with the bootstrap seed ``seed``, sized by ``calibration`` as in
+    :func:`minimast_seed`; no analysis), and per family:
+
+    - ``inside``: the actual parameter vector (denominator and all 12 numerators, in the
+      family's domain) is a member; ``parts``: the denominator and the numerators alone;
+    - ``response`` (discrete families): ``share``, the share of (channel, frequency) pairs
+      up to 12 Hz where the true response lies in the envelope widened by the channel's
+      bound; ``all``, every pair covered; ``width``, the median width of the widened
+      envelope relative to ``|G0|`` (None where unbounded);
+    - ``poles`` (discrete families but structure 1, whose box holds unstable members):
+      every true pole inside the denominator's root clusters;
+    - ``curves`` (calibrated families): the actual parameters' box ratio and the rule's
+      ratios, for the calibration curve (:func:`matrix_calibration_ratios`).
+
+    Examples
+    --------
+    >>> out = modal_seed(0, bootstrap=0, samples=2048)
+    >>> out["inside"]["discrete_structure2"], sorted(out["response"]), out["curves"]
+    (False, ['discrete_structure1', 'discrete_structure2'], {})
+    """
+    import numpy as np
+
+    from .examples import modal
+    from .examples.demo import modal_demo, modal_true_response, modal_truth
+    from .families.calibration_curve import matrix_box_ratio, matrix_calibration_ratios
+    from .families.matrix import matrix_parameter_membership
+    from .interval import family_root_clusters
+    from .jsonutil import float_or_none
+    from .settings import BenchmarkSettings, IdentifySettings, UncertaintySettings
+
+    bench = BenchmarkSettings(
+        seed=int(seed),
+        samples=int(samples or modal.SAMPLES),
+        process_noise=modal.PROCESS_NOISE_STD * noise_scale,
+        measurement_noise=modal.MEASUREMENT_NOISE_STD * noise_scale,
+    )
+    unc = UncertaintySettings(
+        bootstrap=bootstrap,
+        bootstrap_seed=int(seed),
+        calibration=calibration,
+        residual_correction=correction,
+        jobs=1,  # one process per task, as minimast_seed
+        **_double_settings(calibration_draws, inner),
+    )
+    run = modal_demo(bench, IdentifySettings(int(order)), unc, analyze=False)
+    res = run.result
+    p, ps = modal_truth(res)
+    true_poles = modal.actual_system().poles
+    inside, parts, response, poles, curves = {}, {}, {}, {}, {}
+    for name, fam in sorted(res.families.items()):
+        den_in, num_in = matrix_parameter_membership(fam, ps if fam.domain == "s" else p)
+        inside[name] = bool(den_in and num_in)
+        parts[name] = {"denominator": bool(den_in), "numerator": bool(num_in)}
+        if fam.domain == "z" and name != "discrete_structure1":
+            clusters = family_root_clusters(fam.entry(0, 0))
+            poles[name] = bool(np.all(clusters.contains(true_poles, tol=1e-9)))
+    truth_response = modal_true_response(res)
+    g0 = np.abs(truth_response["g0"])
+    for name, (cov, lo, hi) in sorted(truth_response["families"].items()):
+        response[name] = {
+            "share": float(np.mean(cov)),
+            "all": bool(np.all(cov)),
+            "width": float_or_none(np.median((hi - lo) / g0)),
+        }
+    if bootstrap:
+        ratios = matrix_calibration_ratios(res)
+        for name, truth in (("discrete_calibrated", p), ("continuous_calibrated", ps)):
+            k = res.calibration[name]["factor"]
+            curves[name] = {
+                "truth_ratio": float_or_none(matrix_box_ratio(res.families[name], truth, k)),
+                "ratios": [float(x) for x in ratios[name]],
+            }
+    return {
+        "benchmark": "modal",
+        "seed": int(seed),
+        "noise_scale": float(noise_scale),
+        "bootstrap": int(bootstrap),
+        "calibration": calibration,
+        "correction": correction,
+        "samples": bench.samples,
+        "order": int(order),
+        "n_points": int(res.realizations.n_points),
+        "factors": {name: float(c["factor"]) for name, c in sorted(res.calibration.items())},
+        "inside": inside,
+        "parts": parts,
+        "response": response,
+        "poles": poles,
+        "max_pole_error": float_or_none(run.benchmark["max_pole_error"]),
+        "curves": curves,
+    }
+
+
+def _share(values: list[bool]) -> dict[str, Any]:
+    """A share of seeds with its Monte Carlo standard error ``sqrt(p (1 - p) / n)``."""
+    import numpy as np
+
+    hits = np.asarray(values, dtype=float)
+    p = float(hits.mean())
+    return {
+        "coverage": p,
+        "standard_error": float(np.sqrt(p * (1 - p) / hits.size)),
+        "seeds": int(hits.size),
+    }
+
+
+def study_summary(
     store: TaskStore,
     keys: set[str] | None = None,
     levels: tuple[float, ...] = STUDY_LEVELS,
 ) -> dict[str, Any]:
-    """The coverage table of a Mini-Mast study's store: per noise scale and family, the
-    share of seeds whose actual model lies in the family, with its Monte Carlo standard
-    error; the median pole error; the failures counted; with calibrated families, their
-    calibration curve at ``levels`` (``calibration_curve``: delivered coverage, its standard
-    error, the rank's promise, the median and needed factors).  It depends only on the tasks
-    stored (read in key order), or on those of ``keys`` (one study of a shared store).
+    """The coverage table of a study's store (Mini-Mast or modal benchmark): per noise scale
+    and family, the share of seeds whose actual model lies in the family, with its Monte
+    Carlo standard error; the median pole error; the failures counted; with the modal
+    benchmark's columns (``parts``, ``response``, ``poles``) their shares and medians; with
+    calibrated families, their median factor and their calibration curve at ``levels``
+    (``calibration_curve``: delivered coverage, its standard error, the rank's promise, the
+    median and needed factors).  It depends only on the tasks stored (read in key order),
+    or on those of ``keys`` (one study of a shared store).
 
     Examples
     --------
@@ -402,9 +588,9 @@ def minimast_summary(
     >>> store.put("a", {"status": "ok", "result": {"noise_scale": 1.0,
     ...     "inside": {"f": True}, "max_pole_error": 1e-4}})
     >>> store.put("b", {"status": "failed", "error": "InputError: ..."})
-    >>> s = minimast_summary(store)
-    >>> s["settings"]["1.0"]["families"]["f"], s["failed"]
-    ({'coverage': 1.0, 'standard_error': 0.0, 'seeds': 1}, 1)
+    >>> s = study_summary(store)
+    >>> s["settings"]["1.0"]["families"]["f"], s["failed"], s["benchmark"]
+    ({'coverage': 1.0, 'standard_error': 0.0, 'seeds': 1}, 1, 'minimast')
     """
     import numpy as np
 
@@ -415,28 +601,46 @@ def minimast_summary(
         if keys is None or key in keys:
             by_scale.setdefault(repr(float(res["noise_scale"])), []).append(res)
     failed = [k for k in store.failures() if keys is None or k in keys]
-    out: dict[str, Any] = {"settings": {}, "failed": len(failed)}
+    marks = sorted({r.get("benchmark", "minimast") for rs in by_scale.values() for r in rs})
+    out: dict[str, Any] = {
+        "benchmark": marks[0] if len(marks) == 1 else marks,
+        "settings": {},
+        "failed": len(failed),
+    }
     for scale, runs in sorted(by_scale.items(), key=lambda kv: float(kv[0])):
         families = sorted({f for r in runs for f in r["inside"]})
-        table = {}
+        table: dict[str, dict[str, Any]] = {}
         for fam in families:
-            hits = np.array([r["inside"][fam] for r in runs if fam in r["inside"]], dtype=float)
-            p = float(hits.mean())
-            table[fam] = {
-                "coverage": p,
-                "standard_error": float(np.sqrt(p * (1 - p) / hits.size)),
-                "seeds": int(hits.size),
-            }
+            table[fam] = _share([r["inside"][fam] for r in runs if fam in r["inside"]])
+            with_parts = [r["parts"][fam] for r in runs if fam in r.get("parts", {})]
+            for part in ("denominator", "numerator") if with_parts else ():
+                table[fam][part] = float(np.mean([x[part] for x in with_parts]))
+            resp = [r["response"][fam] for r in runs if fam in r.get("response", {})]
+            if resp:
+                widths = [np.inf if x["width"] is None else x["width"] for x in resp]
+                width = float(np.median(widths))
+                table[fam]["response_median"] = float(np.median([x["share"] for x in resp]))
+                table[fam]["response_all"] = float(np.mean([x["all"] for x in resp]))
+                table[fam]["width_median"] = width if np.isfinite(width) else None
+            with_poles = [r["poles"][fam] for r in runs if fam in r.get("poles", {})]
+            if with_poles:
+                table[fam]["poles"] = float(np.mean(with_poles))
+            factors = [r["factors"][fam] for r in runs if fam in r.get("factors", {})]
+            if factors:
+                table[fam]["factor_median"] = float(np.median(factors))
+        errors = [r["max_pole_error"] for r in runs if r.get("max_pole_error") is not None]
         out["settings"][scale] = {
             "seeds": len(runs),
-            "median_max_pole_error": float(np.median([r["max_pole_error"] for r in runs])),
+            "median_max_pole_error": float(np.median(errors)) if errors else None,
             "families": table,
         }
         curves = {}
         for fam in sorted({f for r in runs for f in r.get("curves", {})}):
             with_curve = [r["curves"][fam] for r in runs if fam in r.get("curves", {})]
             curve = calibration_curve(
-                [c["truth_ratio"] for c in with_curve], [c["ratios"] for c in with_curve], levels
+                [np.inf if c["truth_ratio"] is None else c["truth_ratio"] for c in with_curve],
+                [c["ratios"] for c in with_curve],
+                levels,
             )
             curves[fam] = curve.to_dict()
         if curves:

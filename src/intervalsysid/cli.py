@@ -579,12 +579,19 @@ def _run_tasks(
 
 @cli.command("study")
 @click.option(
+    "--benchmark",
+    type=click.Choice(["minimast", "modal"]),
+    default="minimast",
+    show_default=True,
+    help="Mini-Mast (one input, one output; the paper's) or the modal benchmark (2 x 6).",
+)
+@click.option(
     "--seeds",
     "seeds_text",
     default="0:100",
     show_default=True,
     metavar="LO:HI",
-    help="Seeds of the Mini-Mast benchmark, LO to HI - 1.",
+    help="Seeds of the benchmark's records, LO to HI - 1.",
 )
 @click.option(
     "--noise-scales",
@@ -594,11 +601,24 @@ def _run_tasks(
     help="Multiples of the benchmark's noise levels, one study per scale.",
 )
 @click.option(
+    "--samples",
+    type=click.IntRange(min=16, max=10_000_000),
+    default=None,
+    help="Samples of each record (default: the benchmark's, 2000 Mini-Mast, 8192 modal).",
+)
+@click.option(
+    "--families",
+    "families_text",
+    default=None,
+    metavar="NAME[,NAME...]",
+    help="Families to report (default: all; without a calibrated one no bootstrap is run).",
+)
+@click.option(
     "--bootstrap",
     type=click.IntRange(min=0, max=100_000),
     default=100,
     show_default=True,
-    help="Redraws of each seed's calibrated families (0: the paper's four families only).",
+    help="Redraws of each seed's calibrated families (0: the structure families only).",
 )
 @click.option(
     "--calibration",
@@ -606,6 +626,18 @@ def _run_tasks(
     default="double",
     show_default=True,
     help="Width rule of the calibrated families: double bootstrap or leave-one-out.",
+)
+@click.option(
+    "--calibration-draws",
+    type=click.IntRange(min=1, max=100_000),
+    default=None,
+    help="Redraws the double bootstrap redraws again (default: run's, 40).",
+)
+@click.option(
+    "--inner-bootstrap",
+    type=click.IntRange(min=2, max=100_000),
+    default=None,
+    help="Second-level redraws of each (default: run's, 20).",
 )
 @click.option(
     "--residual-correction",
@@ -649,83 +681,183 @@ def _run_tasks(
 )
 @_common
 def study_cmd(**kw: Any) -> None:
-    """The Mini-Mast coverage study: how often each family holds the actual model.
+    """A coverage study of a built-in benchmark: how often each family holds the actual model.
 
     Every seed is one task, stored as soon as it finishes in DIR/tasks/ (a killed study
     loses only the seeds that were running; a rerun computes only the others, and tries
-    failed ones again; stores of shards merge).  The table, DIR/summary.json and, with the
-    calibrated families, their calibration curve (DIR/calibration_curve.png/.svg) depend
-    only on the seeds stored.
+    failed ones again; stores of shards merge).  The table, DIR/summary.json, the coverage
+    figure (DIR/coverage.png/.svg) and, with the calibrated families, their calibration
+    curve (DIR/calibration_curve.png/.svg) depend only on the seeds stored.
     """
-    from .campaign import (
-        TaskStore,
-        minimast_seed,
-        minimast_summary,
-        task_key,
-    )
+    from .campaign import TaskStore, minimast_seed, modal_seed, study_summary, task_key
     from .outputs import write_json
+    from .report.figures import calibration_curve_figure, save_figure, study_coverage_figure
 
     say = _Say(kw["quiet"])
-    try:
-        lo, hi = (int(x) for x in kw["seeds_text"].split(":"))
-    except ValueError:
-        raise InputError(f"--seeds {kw['seeds_text']!r} is not LO:HI: e.g. --seeds 0:100") from None
-    if not 0 <= lo < hi:
-        raise InputError(f"--seeds {lo}:{hi} holds no seed: give LO < HI, LO >= 0")
-    try:
-        scales = [float(x) for x in kw["noise_scales"].split(",")]
-    except ValueError:
-        raise InputError(
-            f"--noise-scales {kw['noise_scales']!r} is not a list of numbers: e.g. 1,3"
-        ) from None
+    lo, hi = _seed_range(kw["seeds_text"])
+    scales = _number_list(kw["noise_scales"], "--noise-scales", "1,3")
     if any(not (0 < x < 1e6) for x in scales):
         raise InputError("--noise-scales must be positive (multiples of the benchmark's noise)")
-    try:
-        levels = tuple(float(x) for x in kw["levels_text"].split(","))
-    except ValueError:
-        raise InputError(
-            f"--levels {kw['levels_text']!r} is not a list of numbers: e.g. 0.8,0.9,0.95"
-        ) from None
+    levels = tuple(_number_list(kw["levels_text"], "--levels", "0.8,0.9,0.95"))
     if not all(0 < x < 1 for x in levels):
         raise InputError(f"--levels {kw['levels_text']} must lie strictly between 0 and 1")
+    families = _study_families(kw["families_text"])
+    cal, corr = kw["calibration"], kw["residual_correction"]
+    # Without a calibrated family to report, its bootstrap would be computed for nothing.
+    boot = kw["bootstrap"] if any(f.endswith("_calibrated") for f in families) else 0
+    sizes = (kw["calibration_draws"], kw["inner_bootstrap"])
+    # A key names what the task computes; the record length and the double bootstrap's
+    # sizes only when asked for, so that the stores of earlier studies (defaults) resume.
+    extra = [] if sizes == (None, None) else ["draws", sizes[0] or 0, "inner", sizes[1] or 0]
+    if kw["samples"] is not None:
+        extra += ["samples", kw["samples"]]
+    prefix, fn = ([], minimast_seed) if kw["benchmark"] == "minimast" else (["modal"], modal_seed)
     store = TaskStore(kw["store_dir"])
-    cal, corr, boot = kw["calibration"], kw["residual_correction"], kw["bootstrap"]
     tasks = {
-        task_key("noise", x, "bootstrap", boot, cal, corr, "seed", s): (s, boot, x, cal, corr)
+        task_key(*prefix, "noise", x, "bootstrap", boot, cal, corr, *extra, "seed", s): (
+            s,
+            boot,
+            x,
+            cal,
+            corr,
+            *sizes,
+            kw["samples"],
+        )
         for x in scales
         for s in range(lo, hi)
     }
-    report = _run_tasks(say, "study", tasks, minimast_seed, store, kw)
-    keep = set(tasks)
-    summary = minimast_summary(store, keys=keep, levels=levels)
+    report = _run_tasks(say, "study", tasks, fn, store, kw)
+    summary = study_summary(store, keys=set(tasks), levels=levels)
+    summary["study"] = {  # how the table was produced: the command's settings
+        "benchmark": kw["benchmark"],
+        "seeds": [lo, hi],
+        "noise_scales": scales,
+        "samples": kw["samples"],
+        "families": list(families),
+        "bootstrap": boot,
+        "calibration": cal,
+        "residual_correction": corr,
+        "calibration_draws": sizes[0],
+        "inner_bootstrap": sizes[1],
+        "levels": list(levels),
+    }
+    for table in summary["settings"].values():  # the families asked for, in their order
+        for part in ("families", "calibration_curve"):
+            if part in table:
+                table[part] = {k: table[part][k] for k in families if k in table[part]}
     write_json(store.folder / "summary.json", summary)
+    if summary["settings"]:
+        save_figure(study_coverage_figure(summary), store.folder / "coverage")
     curves = {
         f"noise x{float(scale):g}": table["calibration_curve"]
         for scale, table in summary["settings"].items()
-        if "calibration_curve" in table
+        if table.get("calibration_curve")
     }
     if curves:
-        from .report.figures import calibration_curve_figure, save_figure
-
         save_figure(calibration_curve_figure(curves), store.folder / "calibration_curve")
     if not say.quiet:
         say.console.print(report.summary())
-        for scale, table in summary["settings"].items():
-            rows = ", ".join(
-                f"{name} {100 * v['coverage']:.1f} % (SE {100 * v['standard_error']:.1f})"
-                for name, v in table["families"].items()
+        say.study(summary)
+
+
+@cli.command("merge-stores")
+@click.argument("shards", nargs=-1, required=True, type=click.Path(file_okay=False, path_type=Path))
+@click.option(
+    "--out",
+    "store_dir",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="The store the shards' tasks go into (new, or a store of the same campaign).",
+)
+@_common
+def merge_stores_cmd(**kw: Any) -> None:
+    """Merge the task stores of a campaign's shards (run on different machines) into one.
+
+    Each shard's tasks are copied into DIR/tasks/ (a task stored in two shards must hold the
+    same result; a finished task replaces a failed one).  Then run the same ``study`` (or
+    ``batch``) with ``--out DIR``: it finds the merged tasks finished and writes the
+    summary of them all.
+    """
+    import shutil
+    import tempfile
+
+    from .campaign import TaskStore
+
+    say = _Say(kw["quiet"])
+    for shard in kw["shards"]:
+        if not (shard / "tasks").is_dir():
+            raise InputError(
+                f"'{shard}' is not a campaign's store (no tasks/ folder): give the --out "
+                "folders of study or batch runs"
             )
-            say.console.print(f"noise x{scale}: {table['seeds']} seeds; inside: {rows}")
-            for fam, c in table.get("calibration_curve", {}).items():
-                cells = ", ".join(
-                    f"{100 * lv:g} % -> {100 * cv:.1f} % (SE {100 * se:.1f})"
-                    for lv, cv, se in zip(
-                        c["levels"], c["coverage"], c["standard_error"], strict=True
-                    )
-                )
-                say.console.print(f"  {fam}, stated -> delivered: {cells}")
-        if summary["failed"]:
-            say.console.print(f"warning: {summary['failed']} seed(s) failed (see DIR/tasks)")
+    out = Path(kw["store_dir"])
+    if out.is_dir() and any(out.iterdir()) and not (out / "tasks").is_dir():
+        raise InputError(
+            f"--out '{out}' holds files that are not a campaign's: give a new folder, or "
+            "the store of the same campaign"
+        )
+    store = TaskStore(out)
+    for shard in kw["shards"]:
+        if shard.resolve() == store.folder.resolve():
+            continue
+        new = store.merge(shard)
+        # A batch's run folders come along: each one the merged store lacks, copied
+        # whole under a temporary name and renamed into place (never over another).
+        copied = 0
+        runs = shard / "runs"
+        for run in sorted(runs.iterdir()) if runs.is_dir() else ():
+            target = store.folder / "runs" / run.name
+            if run.is_dir() and not target.exists() and store.get(run.name) is not None:
+                target.parent.mkdir(exist_ok=True)
+                tmp = Path(tempfile.mkdtemp(prefix=f".{run.name}.", dir=target.parent))
+                try:
+                    shutil.copytree(run, tmp, dirs_exist_ok=True)
+                    tmp.rename(target)
+                except BaseException:
+                    shutil.rmtree(tmp, ignore_errors=True)  # our own copy, half made
+                    raise
+                copied += 1
+        if not say.quiet:
+            more = f" and {copied} run folder(s)" if copied else ""
+            say.console.print(f"{shard}: {new} task(s){more} added")
+    if not say.quiet:
+        ok, failed = len(store.keys("ok")), len(store.keys("failed"))
+        say.console.print(f"{store.folder}: {ok} finished and {failed} failed task(s)")
+
+
+def _seed_range(text: str) -> tuple[int, int]:
+    """``LO:HI`` of ``--seeds``."""
+    try:
+        lo, hi = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise InputError(f"--seeds {text!r} is not LO:HI: e.g. --seeds 0:100") from None
+    if not 0 <= lo < hi:
+        raise InputError(f"--seeds {lo}:{hi} holds no seed: give LO < HI, LO >= 0")
+    return lo, hi
+
+
+def _number_list(text: str, option: str, example: str) -> list[float]:
+    """A comma-separated list of numbers."""
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is not a list of numbers: e.g. {example}") from None
+
+
+def _study_families(text: str | None) -> tuple[str, ...]:
+    """The families ``--families`` names (all by default), each one a study builds."""
+    from .campaign import STUDY_FAMILIES
+
+    if text is None:
+        return STUDY_FAMILIES
+    names = tuple(dict.fromkeys(x.strip() for x in text.split(",") if x.strip()))
+    unknown = [n for n in names if n not in STUDY_FAMILIES]
+    if unknown or not names:
+        raise InputError(
+            f"--families {text!r}: {', '.join(unknown) or 'no family'} is not a family of the "
+            f"study; choose among {', '.join(STUDY_FAMILIES)}"
+        )
+    return names
 
 
 def batch_record(
@@ -1277,6 +1409,51 @@ class _Say:
                     "(a member has a pole on the boundary there)"
                 )
         c.print(f"Wrote {_plain(out / 'analysis.json')} and the figures")
+
+    def study(self, summary: dict[str, Any]) -> None:
+        """A study's coverage table per noise scale, and its calibration curves."""
+        from rich.table import Table
+
+        optional = (  # the modal benchmark's columns, where the tasks measured them
+            ("denominator", "den", "{:.2f}"),
+            ("numerator", "num", "{:.2f}"),
+            ("response_median", "resp", "{:.3f}"),
+            ("response_all", "all", "{:.2f}"),
+            ("width_median", "width", "{:.2f}"),
+            ("poles", "poles", "{:.2f}"),
+            ("factor_median", "k", "{:.3g}"),
+        )
+        for scale, table in summary["settings"].items():
+            rows = table["families"]
+            shown = [o for o in optional if any(o[0] in v for v in rows.values())]
+            t = Table(
+                title=f"noise x{float(scale):g}: {table['seeds']} seeds",
+                title_justify="left",
+                box=None,
+                padding=(0, 1),
+                collapse_padding=True,  # the modal columns fit in 80 columns
+            )
+            t.add_column("family", no_wrap=True)
+            t.add_column("inside % (SE)", justify="right", no_wrap=True)
+            for _, head, _ in shown:
+                t.add_column(head, justify="right", no_wrap=True)
+            for name, v in rows.items():
+                cells = [f"{100 * v['coverage']:.1f} ({100 * v['standard_error']:.1f})"]
+                for key, _, fmt in shown:
+                    x = v.get(key, "")
+                    cells.append("" if x == "" else ("inf" if x is None else fmt.format(x)))
+                t.add_row(name, *cells)
+            self.console.print(t)
+            for fam, c in table.get("calibration_curve", {}).items():
+                cells_text = ", ".join(
+                    f"{100 * lv:g} % -> {100 * cv:.1f} % (SE {100 * se:.1f})"
+                    for lv, cv, se in zip(
+                        c["levels"], c["coverage"], c["standard_error"], strict=True
+                    )
+                )
+                self.console.print(f"  {fam}, stated -> delivered: {cells_text}")
+        if summary["failed"]:
+            self.console.print(f"warning: {summary['failed']} seed(s) failed (see DIR/tasks)")
 
     def timings(self, timer: Any, show: bool = True) -> None:
         if not show:

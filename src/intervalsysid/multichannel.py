@@ -30,6 +30,7 @@ from .families.continuous import frequency_scales
 from .families.matrix import (
     matrix_bilinear_deltas,
     matrix_calibrated_family,
+    matrix_continuous_parameters,
     matrix_structure1_family,
     matrix_structure2_family,
     matrix_structure3_modes,
@@ -256,8 +257,7 @@ def _calibrated_families(
     inner, inner_of = draws.second_level()
 
     def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
-        deltas = matrix_bilinear_deltas(np.atleast_2d(rows) - p0, p0, m, M, q * r, nominal.dt)
-        return ps0[None] + deltas[1]
+        return matrix_continuous_parameters(rows, p0, m, M, q * r, nominal.dt)
 
     fams: dict[str, MIMOFamily] = {}
     calibration: dict[str, Any] = {}

@@ -33,6 +33,7 @@ __all__ = [
     "init_worker",
     "process_pool",
     "run_tasks",
+    "shared",
     "start_method",
     "stop_pool",
     "worker_state",
@@ -50,6 +51,21 @@ _LIMITS: list[Any] = []
 JOBS_ENV = "INTERVALSYSID_JOBS"
 """An environment variable that sets :func:`default_jobs` (a positive integer): for a
 process that is itself one of several workers (a test runner's, a cluster's)."""
+
+
+def shared(executor: Executor | None, value: T) -> T:
+    """``value`` as the tasks of ``executor`` should receive it: placed once on every
+    worker of a cluster whose executor can (``executor.share``, a
+    :func:`~intervalsysid.campaign.dask_executor`), so that many tasks on a long record do
+    not each carry its arrays; else ``value`` itself (it travels with each task).
+
+    Examples
+    --------
+    >>> shared(None, [1, 2])
+    [1, 2]
+    """
+    put = getattr(executor, "share", None)
+    return value if put is None else put(value)  # type: ignore[no-any-return]
 
 
 def default_jobs() -> int:

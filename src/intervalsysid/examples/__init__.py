@@ -11,7 +11,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["cd_player_arm_path", "flexible_structure_path", "robot_arm_path"]
+__all__ = ["cd_player_arm_path", "daisy_batch_path", "flexible_structure_path", "robot_arm_path"]
 
 
 def _data(name: str) -> Path:
@@ -60,3 +60,16 @@ def cd_player_arm_path() -> Path:
     'CD_player_arm_dat.mat'
     """
     return _data("CD_player_arm_dat.mat")
+
+
+def daisy_batch_path() -> Path:
+    """Path of ``daisy_batch.toml``: the three DaISy records as one ``intervalsysid batch``
+    manifest, each with the settings of docs/real-data.md (docs/campaigns.md).
+
+    Examples
+    --------
+    >>> from intervalsysid.batch import read_manifest
+    >>> [r.name for r in read_manifest(daisy_batch_path())]
+    ['robot_arm', 'CD_player_1-_1', 'flexible_structure']
+    """
+    return _data("daisy_batch.toml")

@@ -21,11 +21,15 @@ if TYPE_CHECKING:
 from ..results import QuantifyResult
 
 __all__ = [
+    "MODAL_MAX_HZ",
     "DemoRun",
     "example_mimo_run",
     "example_run",
     "minimast_demo",
+    "modal_benchmark_record",
     "modal_demo",
+    "modal_true_response",
+    "modal_truth",
     "paper_bound",
 ]
 
@@ -216,29 +220,16 @@ def modal_benchmark_record(result: Any, seed: int, noise: tuple[float, float]) -
     """
     import numpy as np
 
-    from ..families.continuous import continuous_parameters
     from ..families.matrix import matrix_parameter_membership
     from ..realize.matrix import matrix_parameters
     from . import modal
 
     actual = modal.actual_system()
     nom = result.nominal
-    m, M = nom.order, nom.num_degree
-    p = actual.parameters
-    q, r = result.spectrum.shape
-    # The continuous truth entry by entry (the bilinear map of every [d, n_ij]).
-    ps_parts = []
-    for e in range(q * r):
-        pe = np.concatenate([p[:m], p[m + e * (M + 1) : m + (e + 1) * (M + 1)]])
-        pse = continuous_parameters(pe, m, M, actual.dt)
-        if e == 0:
-            ps_parts.append(pse[:m])
-        ps_parts.append(pse[m:])
-    ps = np.concatenate(ps_parts)
+    p, ps = modal_truth(result)
     membership = {}
     for name, fam in result.families.items():
-        truth = ps if fam.domain == "s" else p
-        den_in, num_in = matrix_parameter_membership(fam, truth)
+        den_in, num_in = matrix_parameter_membership(fam, ps if fam.domain == "s" else p)
         membership[name] = {"inside": den_in and num_in, "denominator": den_in, "numerator": num_in}
     poles = np.sort_complex(nom.poles)
     true_poles = np.sort_complex(actual.poles)
@@ -254,20 +245,64 @@ def modal_benchmark_record(result: Any, seed: int, noise: tuple[float, float]) -
         "membership": membership,
     }
     if result.analysis is not None:
-        spec = result.spectrum
-        keep = (spec.frequency_hz > 0) & (spec.frequency_hz <= 12.0)
-        f = spec.frequency_hz[keep]
-        g_true = actual.frequency_response(f)
-        coverage = {}
-        for name, fam in result.families.items():
-            if fam.domain != "z":
-                continue
-            from ..interval.mimo_analysis import response_inside
-
-            inside = response_inside(fam, f, g_true, result.bound)[0]
-            coverage[name] = float(np.mean(inside))
-        out["true_response_coverage"] = coverage
+        out["true_response_coverage"] = {
+            name: float(np.mean(inside))
+            for name, (inside, _, _) in modal_true_response(result)["families"].items()
+        }
     return out
+
+
+MODAL_MAX_HZ = 12.0
+"""The modal benchmark's band of interest: its highest mode is 8.7 Hz (Nyquist 25 Hz)."""
+
+
+def modal_truth(result: Any) -> tuple[Any, Any]:
+    """The modal benchmark's actual parameters in a run's coordinates: ``(p, p_s)``, the
+    stacked discrete vector and its bilinear map (the continuous families' coordinates).
+
+    Examples
+    --------
+    >>> p, ps = modal_truth(example_mimo_run())
+    >>> p.shape, ps.shape
+    ((142,), (142,))
+    """
+    from ..families.matrix import matrix_continuous_parameters
+    from . import modal
+
+    nom = result.nominal
+    q, r = nom.num.shape[:2]
+    p = modal.actual_system().parameters
+    ps = matrix_continuous_parameters(p, nom.parameters(), nom.order, nom.num_degree, q * r, nom.dt)
+    return p, ps[0]
+
+
+def modal_true_response(result: Any, max_hz: float = MODAL_MAX_HZ) -> dict[str, Any]:
+    """The true response of a modal-benchmark run's channels against its discrete families,
+    on the spectrum's grid up to ``max_hz``: ``frequency_hz``, the nominal response ``g0``
+    there, and per discrete family (``families``) ``(inside, lo, hi)`` of
+    :func:`~intervalsysid.interval.mimo_analysis.response_inside` (the envelope widened by
+    the channel's bound).
+
+    Examples
+    --------
+    >>> out = modal_true_response(example_mimo_run())
+    >>> inside, lo, hi = out["families"]["discrete_structure2"]
+    >>> inside.shape == out["g0"].shape == (out["frequency_hz"].size, 6, 2)
+    True
+    """
+    from ..interval.mimo_analysis import response_inside
+    from . import modal
+
+    spec = result.spectrum
+    keep = (spec.frequency_hz > 0) & (spec.frequency_hz <= max_hz)
+    f = spec.frequency_hz[keep]
+    g_true = modal.actual_system().frequency_response(f)
+    families = {
+        name: response_inside(fam, f, g_true, result.bound)
+        for name, fam in result.families.items()
+        if fam.domain == "z"
+    }
+    return {"frequency_hz": f, "g0": spec.g0[keep], "families": families}
 
 
 def modal_demo(

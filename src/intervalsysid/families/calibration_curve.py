@@ -27,11 +27,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .calibrated import _loo_ratios, _quantile_factor, double_ratios
-from .continuous import bilinear_deltas
+from .continuous import bilinear_deltas, frequency_scales
 from .structures import parameter_coordinates
 
 if TYPE_CHECKING:
     from ..interval.family import AffineFamily
+    from ..interval.mimo import MIMOFamily
+    from ..multichannel import MultichannelResult
     from ..results import QuantifyResult
 
 __all__ = [
@@ -41,6 +43,8 @@ __all__ = [
     "calibration_ratios",
     "double_ratios",
     "level_factors",
+    "matrix_box_ratio",
+    "matrix_calibration_ratios",
     "rank_coverage",
 ]
 
@@ -207,10 +211,15 @@ def box_ratio(family: AffineFamily, truth: ArrayLike, factor: float) -> float:
     0.0
     """
     a, b = parameter_coordinates(family, truth)
-    num, den = family.numerator, family.denominator
+    return _ratio_in_box(((b, family.denominator), (a, family.numerator)), factor)
+
+
+def _ratio_in_box(blocks: Any, factor: float) -> float:
+    """``factor`` times the largest ``|coordinate| / bound`` over the blocks' coordinates
+    (``inf`` where an axis without a spread has a coordinate beyond rounding)."""
     eps = np.finfo(float).eps
     parts = []
-    for c, blk in ((b, den), (a, num)):
+    for c, blk in blocks:
         slack = 8 * eps * float(np.max(np.abs(blk.nominal), initial=0.0))
         bound = np.where(c > 0, blk.upper, -blk.lower)
         small = np.abs(c) <= slack
@@ -221,6 +230,103 @@ def box_ratio(family: AffineFamily, truth: ArrayLike, factor: float) -> float:
             parts.append(np.where(free & ~small, np.abs(c) / np.where(free, bound, 1.0), 0.0))
     scale = np.concatenate(parts)
     return float(factor) * float(np.max(scale, initial=0.0))
+
+
+def matrix_box_ratio(family: MIMOFamily, truth: ArrayLike, factor: float) -> float:
+    """:func:`box_ratio` for a ``q x r`` calibrated family (the stacked parameter vector
+    of :func:`~intervalsysid.families.matrix.matrix_parameter_membership`): the smallest
+    factor of its box that holds ``truth`` (``inf`` off the family's span).
+
+    Examples
+    --------
+    >>> from intervalsysid.families.matrix import matrix_calibrated_family
+    >>> rng = np.random.default_rng(0)
+    >>> p0 = np.array([-0.9, 0.1, 0.2])
+    >>> draws = p0 + 0.01 * rng.standard_normal((60, 3))
+    >>> fam, cal = matrix_calibrated_family(draws, p0, 1, (2, 1, 1), ["u"], ["a", "b"],
+    ...                                     "z", 1.0, 0.9)
+    >>> matrix_box_ratio(fam, p0, cal["factor"])
+    0.0
+    >>> from intervalsysid.families.matrix import matrix_parameter_membership
+    >>> p = p0 + [0.0, 0.05, 0.0]
+    >>> (matrix_box_ratio(fam, p, cal["factor"]) <= cal["factor"]) == all(
+    ...     matrix_parameter_membership(fam, p))
+    True
+    """
+    from .matrix import matrix_parameter_coordinates
+
+    (b, den_span), (a, num_span) = matrix_parameter_coordinates(family, truth)
+    if not (den_span and num_span):
+        return float("inf")
+    return _ratio_in_box(((b, family.denominator), (a, family.numerator)), factor)
+
+
+def matrix_calibration_ratios(result: MultichannelResult) -> dict[str, NDArray[np.float64]]:
+    """:func:`calibration_ratios` of a multi-channel run: the ratios, discrete and
+    continuous, of the rule that sized its calibrated families (the denominator and every
+    channel's numerator in blocks of their own, as
+    :func:`~intervalsysid.families.matrix.matrix_calibrated_family` sizes them), checked to
+    give the run's own factors back.
+
+    Raises
+    ------
+    InputError
+        A run without calibrated families, or ratios that miss the run's factor.
+
+    Examples
+    --------
+    >>> from intervalsysid.examples.demo import modal_demo
+    >>> from intervalsysid.settings import BenchmarkSettings, UncertaintySettings
+    >>> run = modal_demo(BenchmarkSettings(samples=2048), analyze=False,
+    ...                  unc=UncertaintySettings(bootstrap=20, calibration="loo", jobs=1))
+    >>> ratios = matrix_calibration_ratios(run.result)
+    >>> sorted(ratios), ratios["discrete_calibrated"].shape
+    (['continuous_calibrated', 'discrete_calibrated'], (20,))
+    """
+    from .matrix import matrix_bilinear_deltas, matrix_continuous_parameters
+
+    draws = result.bootstrap
+    if draws is None or not result.calibration:
+        raise InputError("the run has no calibrated families (bootstrap 0)")
+    nominal = result.nominal
+    m, M = nominal.order, nominal.num_degree
+    q, r = nominal.num.shape[:2]
+    p0 = nominal.parameters()
+    ps0 = matrix_bilinear_deltas(np.zeros((1, p0.size)), p0, m, M, q * r, nominal.dt)[0]
+    n1, n1_s = M + 1, (ps0.size - m) // (q * r)
+    _, cd_s, cn_s = frequency_scales(np.concatenate([[1.0], ps0[:m]]), n1_s)
+
+    def to_s(rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        return matrix_continuous_parameters(rows, p0, m, M, q * r, nominal.dt)
+
+    spaces = {
+        "discrete_calibrated": (np.atleast_2d, p0, np.ones(m), np.ones(q * r * n1), n1),
+        "continuous_calibrated": (to_s, ps0, cd_s, np.tile(cn_s, q * r), n1_s),
+    }
+    out: dict[str, NDArray[np.float64]] = {}
+    for name, (space, centre, cd, cn, size) in spaces.items():
+        how = result.calibration[name]
+        if how["method"] == "double bootstrap":
+            inner, inner_of = draws.second_level()
+            if inner is None or inner_of is None:
+                raise InputError(f"{name}: a double bootstrap without its second level")
+            ratios = double_ratios(
+                [space(x) for x in inner], space(inner_of), centre, m, cd, cn, q * r
+            )
+        else:
+            dev = space(draws.parameters) - centre[None, :]
+            dd, dn = dev[:, :m] / cd, dev[:, m:] / cn
+            blocks = [dn[:, e * size : (e + 1) * size] for e in range(q * r)]
+            ratios = _loo_ratios([dd, *blocks])
+        k = level_factors(ratios, [how["level"]])[0]
+        if not np.isclose(k, how["factor"], rtol=1e-9, atol=0.0):
+            raise InputError(
+                f"{name}: the {how['method']} ratios give k = {k:.6g} at level "
+                f"{how['level']:g}, the run's family has k = {how['factor']:.6g}: "
+                "matrix_calibration_ratios no longer follows the rule"
+            )
+        out[name] = ratios
+    return out
 
 
 @dataclass(frozen=True)

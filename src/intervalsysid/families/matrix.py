@@ -38,6 +38,8 @@ from .structures import _svd_basis, structure3_modes
 __all__ = [
     "matrix_bilinear_deltas",
     "matrix_calibrated_family",
+    "matrix_continuous_parameters",
+    "matrix_parameter_coordinates",
     "matrix_parameter_membership",
     "matrix_structure1_family",
     "matrix_structure2_family",
@@ -224,6 +226,25 @@ def matrix_bilinear_deltas(
     return np.concatenate(s0_parts), np.concatenate(d_parts, axis=1)
 
 
+def matrix_continuous_parameters(
+    rows: ArrayLike, p0: ArrayLike, order: int, num_degree: int, entries: int, dt: float
+) -> NDArray[np.float64]:
+    """Stacked ``q x r`` parameter rows mapped to continuous time (Eq. 29-30), one row each:
+    the coordinates in which the continuous families are built (``ps0 + deltas``).
+
+    Examples
+    --------
+    >>> p0 = np.array([-0.9, 0.1, 0.2])
+    >>> ps = matrix_continuous_parameters([p0], p0, 1, 0, 2, 0.1)
+    >>> bool(np.allclose(ps[0], matrix_bilinear_deltas(np.zeros((1, 3)), p0, 1, 0, 2, 0.1)[0]))
+    True
+    """
+    p0v = np.asarray(p0, dtype=float)
+    rows_v = np.atleast_2d(np.asarray(rows, dtype=float))
+    ps0, deltas = matrix_bilinear_deltas(rows_v - p0v, p0v, order, num_degree, entries, dt)
+    return ps0[None, :] + deltas
+
+
 def matrix_structure3_modes(
     p_list: ArrayLike,
     p0: ArrayLike,
@@ -391,6 +412,42 @@ def matrix_calibrated_family(
     return fam, calibration
 
 
+def matrix_parameter_coordinates(
+    family: MIMOFamily, p: ArrayLike
+) -> tuple[tuple[NDArray[np.float64], bool], tuple[NDArray[np.float64], bool]]:
+    """The coordinates of ``p - p0`` in the family's bases: ``(den, num)``, each
+    ``(coords, in_span)``.
+
+    ``in_span``: the least-squares coordinates reproduce the deviation to ``1e-6`` of its
+    length (a structure-2 family spans only the directions its realised models moved in).
+
+    Examples
+    --------
+    >>> fam = matrix_structure1_family([[0.1, 0.02, 0.0]], [[[0.02]], [[0.5]]], [1.0, -0.9],
+    ...                                ["u"], ["a", "b"], "z", 1.0)
+    >>> (b, den_ok), (a, num_ok) = matrix_parameter_coordinates(fam, [-0.85, 0.03, 0.5])
+    >>> b.round(6).tolist(), den_ok, num_ok
+    ([0.05], True, True)
+    """
+    pv = np.asarray(p, dtype=float)
+    m = family.denominator.degree
+    out = []
+    for dev, basis in (
+        (pv[:m] - family.denominator.nominal[1:], family.denominator.basis[:, 1:]),
+        (
+            pv[m:] - family.numerator.nominal.reshape(-1),
+            family.numerator.basis.reshape(family.numerator.n_params, -1),
+        ),
+    ):
+        if basis.shape[0] == 0:
+            out.append((np.zeros(0), bool(np.allclose(dev, 0.0, atol=0.0))))
+            continue
+        c, *_ = np.linalg.lstsq(basis.T, dev, rcond=None)
+        gap = np.linalg.norm(basis.T @ c - dev)
+        out.append((c, bool(gap <= 1e-6 * max(float(np.linalg.norm(dev)), np.finfo(float).tiny))))
+    return out[0], out[1]
+
+
 def matrix_parameter_membership(
     family: MIMOFamily, p: ArrayLike, rtol: float = 1e-9
 ) -> tuple[bool, bool]:
@@ -398,7 +455,7 @@ def matrix_parameter_membership(
 
     ``p - p0`` must lie in the span of the family's bases (to ``1e-6`` of its length: a
     structure-2 family spans only the directions its realised models moved in) with its
-    coordinates inside the box.
+    coordinates inside the box (:func:`matrix_parameter_coordinates`).
 
     Examples
     --------
@@ -409,26 +466,9 @@ def matrix_parameter_membership(
     >>> matrix_parameter_membership(fam, [-0.85, 0.03, 0.6])  # the second channel moved
     (True, False)
     """
-    pv = np.asarray(p, dtype=float)
-    m = family.denominator.degree
-    out = []
-    for dev, basis, poly in (
-        (
-            pv[:m] - family.denominator.nominal[1:],
-            family.denominator.basis[:, 1:],
-            family.denominator,
-        ),
-        (
-            pv[m:] - family.numerator.nominal.reshape(-1),
-            family.numerator.basis.reshape(family.numerator.n_params, -1),
-            family.numerator,
-        ),
-    ):
-        if basis.shape[0] == 0:
-            out.append(bool(np.allclose(dev, 0.0, atol=0.0)))
-            continue
-        c, *_ = np.linalg.lstsq(basis.T, dev, rcond=None)
-        gap = np.linalg.norm(basis.T @ c - dev)
-        in_span = gap <= 1e-6 * max(float(np.linalg.norm(dev)), np.finfo(float).tiny)
-        out.append(bool(in_span and poly.contains(c, rtol=rtol)))
-    return out[0], out[1]
+    (b, den_span), (a, num_span) = matrix_parameter_coordinates(family, p)
+    polys = (family.denominator, family.numerator)
+    return tuple(  # type: ignore[return-value]
+        bool(span and (c.size == 0 or poly.contains(c, rtol=rtol)))
+        for (c, span), poly in zip(((b, den_span), (a, num_span)), polys, strict=True)
+    )

@@ -32,7 +32,7 @@ from threadpoolctl import threadpool_limits
 from ..data import IOData
 from ..errors import InputError
 from ..interval._display import Display
-from ..parallel import chunks, default_jobs, process_pool, stop_pool, worker_state
+from ..parallel import chunks, default_jobs, process_pool, shared, stop_pool, worker_state
 from . import leverage
 from .nominal import NominalModel, identify_nominal, response_with_initial_state
 
@@ -610,10 +610,12 @@ def bootstrap_nominal(
 
     results: list[DrawResult] = []
     if executor is not None:
-        # Any executor (threads, processes, a cluster): the state travels with each task.
+        # Any executor (threads, processes, a cluster): the state travels with each task,
+        # or, on a cluster that can, reaches every worker once.
         futures = []
         try:
-            futures.extend(executor.submit(draw_range, state, r) for r in tasks)
+            sent = shared(executor, state)
+            futures.extend(executor.submit(draw_range, sent, r) for r in tasks)
             for f in as_completed(futures):
                 results.extend(step(f.result()))
         except BaseException:

@@ -31,6 +31,7 @@ __all__ = [
     "fit_figure",
     "noise_figure",
     "save_figure",
+    "study_coverage_figure",
 ]
 
 FORMATS = ("png", "svg")
@@ -530,4 +531,60 @@ def calibration_curve_figure(curves: Mapping[str, Mapping[str, Mapping[str, Any]
     ax.set_title("Calibration curve of the calibrated families")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize="small")
+    return fig
+
+
+def study_coverage_figure(summary: Mapping[str, Any], stated: float = 0.95) -> Any:
+    """A coverage study's table as a figure: per family, the share of seeds whose actual
+    model it holds, one colour per noise scale, with bars of +-1.96 Monte Carlo standard
+    errors, and the calibrated families' stated level.
+
+    Parameters
+    ----------
+    summary : mapping
+        :func:`~intervalsysid.campaign.study_summary`'s (``settings`` ->
+        ``families`` -> ``coverage``, ``standard_error``).
+    stated : float
+        The calibrated families' stated level (``run``'s default 0.95).
+
+    Examples
+    --------
+    >>> s = {"benchmark": "minimast", "settings": {"1.0": {"seeds": 10, "families": {
+    ...     "discrete_structure2": {"coverage": 0.6, "standard_error": 0.15}}}}}
+    >>> study_coverage_figure(s).axes[0].get_xlabel()
+    'share of seeds holding the actual model (bars: ±1.96 MC SE)'
+    """
+    settings = summary["settings"]
+    families = list(dict.fromkeys(f for t in settings.values() for f in t["families"]))
+    fig, axes = _figure(size=(7.0, 1.2 + 0.45 * max(1, len(families)) * max(1, len(settings))))
+    ax = axes[0, 0]
+    step = 0.8 / max(1, len(settings))
+    for i, (scale, table) in enumerate(settings.items()):
+        fams = table["families"]
+        y = [families.index(f) + step * (i - (len(settings) - 1) / 2) for f in fams]
+        c = np.array([v["coverage"] for v in fams.values()], dtype=float)
+        se = np.array([v["standard_error"] for v in fams.values()], dtype=float)
+        err = np.vstack([np.minimum(1.96 * se, c), np.minimum(1.96 * se, 1.0 - c)])
+        ax.errorbar(
+            c,
+            y,
+            xerr=err,
+            fmt="o",
+            color=f"C{i % 10}",
+            ms=5,
+            capsize=2,
+            lw=0.9,
+            label=f"noise x{float(scale):g} ({table['seeds']} seeds)",
+        )
+    if any(f.endswith("_calibrated") for f in families):
+        ax.axvline(stated, color="0.4", ls="--", lw=0.8, label=f"stated level ({100 * stated:g} %)")
+    ax.set_yticks(range(len(families)), [f.replace("_", " ") for f in families])
+    ax.invert_yaxis()
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_xlabel("share of seeds holding the actual model (bars: ±1.96 MC SE)")
+    name = {"minimast": "Mini-Mast", "modal": "modal benchmark (2 x 6)"}
+    title = name.get(str(summary.get("benchmark")), str(summary.get("benchmark")))
+    ax.set_title(f"Coverage study: {title}")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.legend(loc="lower left", fontsize="small")
     return fig
