@@ -70,7 +70,7 @@ def main() -> None:
 
         bs.draw_range = capture
         try:
-            bs.bootstrap_nominal(data, nominal, draws=2, seed=1)  # in process: one task
+            bs.bootstrap_nominal(data, nominal, draws=20, seed=1, jobs=1)  # in process
         finally:
             bs.draw_range = original
         tasks = len(list(bs.chunks(args.draws, 8 * args.workers)))

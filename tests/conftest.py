@@ -52,6 +52,13 @@ def pytest_configure(config):
         settings.load_profile("explore")
 
 
+def pytest_collection_modifyitems(config, items):
+    # Longest first: with --dist loadfile a file goes whole to one runner, in the order of
+    # first appearance, and the README's examples (the longest file by far, a third of the
+    # suite's wall time) collected late would finish alone while the other runner idles.
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)  # stable
+
+
 from intervalsysid.cli import main  # noqa: E402
 from intervalsysid.examples import minimast  # noqa: E402
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import threading
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -105,7 +106,7 @@ def test_run_tasks_keeps_the_task_order():
     assert [list(r) for r in parallel.chunks(7, 3)] == [[0, 1, 2], [3, 4], [5, 6]]
 
 
-def test_stop_pool_ends_the_workers_without_waiting_for_their_work():
+def test_stop_pool_ends_the_workers_without_waiting_for_their_work(tmp_path):
     # What an interrupt does to a pool: the running task is not waited for, the worker ends.
     import time
 
@@ -113,20 +114,20 @@ def test_stop_pool_ends_the_workers_without_waiting_for_their_work():
 
     pool = process_pool(1)
     fut = pool.submit(time.sleep, 600)
-    queued = pool.submit(abs, -1)
+    marker = tmp_path / "ran"
+    queued = pool.submit(os.mkdir, str(marker))  # leaves a trace if it ever runs
     while not fut.running():
         time.sleep(0.01)
     procs = list(pool._processes.values())
     stop_pool(pool)
     assert procs and not any(p.is_alive() for p in procs)
-    # The queued task never runs: cancelled, or, if the pool had already handed it to the
-    # worker's queue (under load it may have), failed by the pool's manager as the worker
-    # dies, which happens in the manager's thread a moment later: wait for that state.
-    from concurrent.futures import wait
-
-    wait([queued], timeout=60)
-    assert queued.cancelled() or queued.done()
-    assert queued.cancelled() or queued.exception() is not None
+    # The queued task never runs (its only worker is gone), and its future never reports
+    # a success: it is cancelled, or, if the pool had already handed it to the worker's
+    # queue (under load it may have), pending until the pool's manager fails it (which
+    # can take a while under load; nothing waits for it).
+    time.sleep(0.2)
+    assert not marker.exists()
+    assert not (queued.done() and not queued.cancelled() and queued.exception() is None)
 
 
 def test_a_run_on_two_workers_gives_the_serial_families_and_analyses(noisy_minimast, minimast_run):
