@@ -977,6 +977,11 @@ CASES = [
     ),
     Case("study: no seed", lambda f: ["study", "--seeds", "5:2"], "--seeds 5:2 holds no seed"),
     Case(
+        "study: calibrated family without a bootstrap",
+        lambda f: ["study", "--families", "discrete_calibrated", "--bootstrap", "0"],
+        "needs the bootstrap: give --bootstrap B",
+    ),
+    Case(
         "merge-stores: not a store",
         lambda f: ["merge-stores", f.folder("shard", **{"a.txt": "x"})],
         "is not a campaign's store (no tasks/ folder)",

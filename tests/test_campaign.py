@@ -59,6 +59,9 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
         # The batch command against the cluster's scheduler: the same summary.
         address = ex.client.scheduler.address
         assert main(["batch", *batch, "--out", str(tmp_path / "b2"), "--scheduler", address]) == 0
+        # The study command against the same scheduler: the serial run's seeds.
+        study = ["study", "--seeds", "0:2", "--bootstrap", "0", "-q", "--scheduler", address]
+        assert main([*study, "--out", str(tmp_path / "st")]) == 0
         # A run's redraws and analyses on the cluster: the run of this process, exactly.
         one_run = [str(tmp_path / "r1.csv"), "--config", str(tmp_path / "fast.toml")]
         one_run += ["--figures", "none", "-q"]
@@ -75,6 +78,8 @@ def test_a_local_dask_cluster_gives_the_serial_summary_and_survives_a_killed_wor
         killed = run_campaign(tasks, time.sleep, slow, ex, progress=kill_one)
     assert report.computed == 3 and report.failed == 0
     assert store.results() == serial.results()
+    studied = list(TaskStore(tmp_path / "st").results().values())
+    assert studied == list(serial.results().values())[:2]
     assert modal_store.results() == {"modal-0": json.loads(json.dumps(modal_seed(*modal_args)))}
     summary = study_summary(store)
     assert summary == study_summary(serial)

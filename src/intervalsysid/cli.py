@@ -685,9 +685,10 @@ def study_cmd(**kw: Any) -> None:
 
     Every seed is one task, stored as soon as it finishes in DIR/tasks/ (a killed study
     loses only the seeds that were running; a rerun computes only the others, and tries
-    failed ones again; stores of shards merge).  The table, DIR/summary.json, the coverage
-    figure (DIR/coverage.png/.svg) and, with the calibrated families, their calibration
-    curve (DIR/calibration_curve.png/.svg) depend only on the seeds stored.
+    failed ones again; the stores of shards merge with ``intervalsysid merge-stores``).
+    The table, DIR/summary.json, the coverage figure (DIR/coverage.png/.svg) and, with the
+    calibrated families, their calibration curve (DIR/calibration_curve.png/.svg) depend
+    only on the seeds stored.
     """
     from .campaign import TaskStore, minimast_seed, modal_seed, study_summary, task_key
     from .outputs import write_json
@@ -703,8 +704,14 @@ def study_cmd(**kw: Any) -> None:
         raise InputError(f"--levels {kw['levels_text']} must lie strictly between 0 and 1")
     families = _study_families(kw["families_text"])
     cal, corr = kw["calibration"], kw["residual_correction"]
+    calibrated = [f for f in families if f.endswith("_calibrated")]
+    if calibrated and kw["bootstrap"] == 0 and kw["families_text"] is not None:
+        raise InputError(
+            f"--families {','.join(calibrated)} needs the bootstrap: give --bootstrap B "
+            "(e.g. 100), or leave the calibrated families out"
+        )
     # Without a calibrated family to report, its bootstrap would be computed for nothing.
-    boot = kw["bootstrap"] if any(f.endswith("_calibrated") for f in families) else 0
+    boot = kw["bootstrap"] if calibrated else 0
     sizes = (kw["calibration_draws"], kw["inner_bootstrap"])
     # A key names what the task computes; the record length and the double bootstrap's
     # sizes only when asked for, so that the stores of earlier studies (defaults) resume.
