@@ -45,10 +45,12 @@ __all__ = [
     "DaskExecutor",
     "TaskStore",
     "dask_executor",
+    "merge_stores",
     "minimast_seed",
     "modal_seed",
     "run_campaign",
     "study_summary",
+    "study_tasks",
     "task_key",
 ]
 
@@ -165,6 +167,66 @@ class TaskStore:
                         "of one campaign"
                     )
         return new
+
+
+def merge_stores(
+    shards: list[str | os.PathLike[str]], out: str | os.PathLike[str]
+) -> tuple[TaskStore, list[tuple[int, int]]]:
+    """Merge campaign shards into the store at ``out`` (:meth:`TaskStore.merge`), a
+    batch's run folders along: the store, and per shard the tasks and run folders added.
+
+    Every shard must be a store and ``out`` new, empty or a store (checked before anything
+    is written).  A shard's run folder (``runs/KEY``) whose task the merged store holds and
+    whose folder it lacks is copied whole under a temporary name and renamed into place:
+    never over another folder, never half.  ``out`` itself among the shards is skipped.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> a, b = TaskStore(tempfile.mkdtemp()), TaskStore(tempfile.mkdtemp())
+    >>> a.put("x", {"status": "ok", "result": 1}); b.put("y", {"status": "ok", "result": 2})
+    >>> store, added = merge_stores([a.folder, b.folder], tempfile.mkdtemp())
+    >>> store.results(), added
+    ({'x': 1, 'y': 2}, [(1, 0), (1, 0)])
+    """
+    import shutil
+    import tempfile
+
+    folders = [Path(s) for s in shards]
+    for shard in folders:
+        if not (shard / "tasks").is_dir():
+            raise InputError(
+                f"'{shard}' is not a campaign's store (no tasks/ folder): give the --out "
+                "folders of study or batch runs"
+            )
+    target_dir = Path(out)
+    if target_dir.is_dir() and any(target_dir.iterdir()) and not (target_dir / "tasks").is_dir():
+        raise InputError(
+            f"--out '{target_dir}' holds files that are not a campaign's: give a new folder, "
+            "or the store of the same campaign"
+        )
+    store = TaskStore(target_dir)
+    added = []
+    for shard in folders:
+        if shard.resolve() == store.folder.resolve():
+            added.append((0, 0))
+            continue
+        new, copied = store.merge(shard), 0
+        runs = shard / "runs"
+        for run in sorted(runs.iterdir()) if runs.is_dir() else ():
+            target = store.folder / "runs" / run.name
+            if run.is_dir() and not target.exists() and store.get(run.name) is not None:
+                target.parent.mkdir(exist_ok=True)
+                tmp = Path(tempfile.mkdtemp(prefix=f".{run.name}.", dir=target.parent))
+                try:
+                    shutil.copytree(run, tmp, dirs_exist_ok=True)
+                    tmp.rename(target)
+                except BaseException:
+                    shutil.rmtree(tmp, ignore_errors=True)  # our own copy, half made
+                    raise
+                copied += 1
+        added.append((new, copied))
+    return store, added
 
 
 def _run_one(fn: Callable[..., Any], args: tuple[Any, ...]) -> tuple[str, Any, float]:
@@ -554,6 +616,50 @@ def modal_seed(
     }
 
 
+def study_tasks(
+    benchmark: str,
+    seeds: range,
+    noise_scales: list[float],
+    bootstrap: int = 100,
+    calibration: str = "double",
+    correction: str = "leverage",
+    calibration_draws: int | None = None,
+    inner: int | None = None,
+    samples: int | None = None,
+) -> tuple[dict[str, tuple[Any, ...]], Callable[..., dict[str, Any]]]:
+    """A study's tasks (``key -> args``) and their function, one task per noise scale and
+    seed (:func:`minimast_seed` or :func:`modal_seed`).
+
+    A key names what its task computes: the benchmark (``modal-`` first; none for Mini-Mast,
+    as the first studies stored it), the noise scale, the bootstrap, the rule and the
+    correction, and the record length and the double bootstrap's sizes only when given, so
+    that the stores of earlier studies (defaults) resume.
+
+    Examples
+    --------
+    >>> tasks, fn = study_tasks("modal", range(2), [1.0], bootstrap=0, samples=2048)
+    >>> list(tasks)[0], fn.__name__
+    ('modal-noise-1.0-bootstrap-0000000-double-leverage-samples-0002048-seed-0000000', 'modal_seed')
+    """
+    if benchmark not in STUDY_BENCHMARKS:
+        raise InputError(f"no benchmark {benchmark!r}: choose among {', '.join(STUDY_BENCHMARKS)}")
+    prefix, fn = ([], minimast_seed) if benchmark == "minimast" else (["modal"], modal_seed)
+    sizes = (calibration_draws, inner)
+    extra: list[Any] = (
+        [] if sizes == (None, None) else ["draws", sizes[0] or 0, "inner", sizes[1] or 0]
+    )
+    if samples is not None:
+        extra += ["samples", samples]
+    head = [*prefix, "noise"]
+    tail = ["bootstrap", bootstrap, calibration, correction, *extra, "seed"]
+    tasks = {
+        task_key(*head, x, *tail, s): (s, bootstrap, x, calibration, correction, *sizes, samples)
+        for x in noise_scales
+        for s in seeds
+    }
+    return tasks, fn
+
+
 def _share(values: list[bool]) -> dict[str, Any]:
     """A share of seeds with its Monte Carlo standard error ``sqrt(p (1 - p) / n)``."""
     import numpy as np
@@ -571,6 +677,7 @@ def study_summary(
     store: TaskStore,
     keys: set[str] | None = None,
     levels: tuple[float, ...] = STUDY_LEVELS,
+    families: tuple[str, ...] | None = None,
 ) -> dict[str, Any]:
     """The coverage table of a study's store (Mini-Mast or modal benchmark): per noise scale
     and family, the share of seeds whose actual model lies in the family, with its Monte
@@ -578,8 +685,9 @@ def study_summary(
     benchmark's columns (``parts``, ``response``, ``poles``) their shares and medians; with
     calibrated families, their median factor and their calibration curve at ``levels``
     (``calibration_curve``: delivered coverage, its standard error, the rank's promise, the
-    median and needed factors).  It depends only on the tasks stored (read in key order),
-    or on those of ``keys`` (one study of a shared store).
+    median and needed factors); of ``families`` only, in their order, if given.  It depends
+    only on the tasks stored (read in key order), or on those of ``keys`` (one study of a
+    shared store).
 
     Examples
     --------
@@ -608,9 +716,10 @@ def study_summary(
         "failed": len(failed),
     }
     for scale, runs in sorted(by_scale.items(), key=lambda kv: float(kv[0])):
-        families = sorted({f for r in runs for f in r["inside"]})
+        found = sorted({f for r in runs for f in r["inside"]})
+        shown = found if families is None else [f for f in families if f in found]
         table: dict[str, dict[str, Any]] = {}
-        for fam in families:
+        for fam in shown:
             table[fam] = _share([r["inside"][fam] for r in runs if fam in r["inside"]])
             with_parts = [r["parts"][fam] for r in runs if fam in r.get("parts", {})]
             for part in ("denominator", "numerator") if with_parts else ():
@@ -635,7 +744,8 @@ def study_summary(
             "families": table,
         }
         curves = {}
-        for fam in sorted({f for r in runs for f in r.get("curves", {})}):
+        with_curves = sorted({f for r in runs for f in r.get("curves", {})})
+        for fam in with_curves if families is None else [f for f in families if f in with_curves]:
             with_curve = [r["curves"][fam] for r in runs if fam in r.get("curves", {})]
             curve = calibration_curve(
                 [np.inf if c["truth_ratio"] is None else c["truth_ratio"] for c in with_curve],

@@ -25,6 +25,7 @@ import click
 import numpy as np
 
 from . import __version__
+from .campaign import STUDY_BENCHMARKS, STUDY_FAMILIES
 from .errors import InputError
 from .settings import (
     BenchmarkSettings,
@@ -580,7 +581,7 @@ def _run_tasks(
 @cli.command("study")
 @click.option(
     "--benchmark",
-    type=click.Choice(["minimast", "modal"]),
+    type=click.Choice(list(STUDY_BENCHMARKS)),
     default="minimast",
     show_default=True,
     help="Mini-Mast (one input, one output; the paper's) or the modal benchmark (2 x 6).",
@@ -690,7 +691,7 @@ def study_cmd(**kw: Any) -> None:
     calibrated families, their calibration curve (DIR/calibration_curve.png/.svg) depend
     only on the seeds stored.
     """
-    from .campaign import TaskStore, minimast_seed, modal_seed, study_summary, task_key
+    from .campaign import TaskStore, study_summary, study_tasks
     from .outputs import write_json
     from .report.figures import calibration_curve_figure, save_figure, study_coverage_figure
 
@@ -713,28 +714,12 @@ def study_cmd(**kw: Any) -> None:
     # Without a calibrated family to report, its bootstrap would be computed for nothing.
     boot = kw["bootstrap"] if calibrated else 0
     sizes = (kw["calibration_draws"], kw["inner_bootstrap"])
-    # A key names what the task computes; the record length and the double bootstrap's
-    # sizes only when asked for, so that the stores of earlier studies (defaults) resume.
-    extra = [] if sizes == (None, None) else ["draws", sizes[0] or 0, "inner", sizes[1] or 0]
-    if kw["samples"] is not None:
-        extra += ["samples", kw["samples"]]
-    prefix, fn = ([], minimast_seed) if kw["benchmark"] == "minimast" else (["modal"], modal_seed)
+    tasks, fn = study_tasks(
+        kw["benchmark"], range(lo, hi), scales, boot, cal, corr, *sizes, kw["samples"]
+    )
     store = TaskStore(kw["store_dir"])
-    tasks = {
-        task_key(*prefix, "noise", x, "bootstrap", boot, cal, corr, *extra, "seed", s): (
-            s,
-            boot,
-            x,
-            cal,
-            corr,
-            *sizes,
-            kw["samples"],
-        )
-        for x in scales
-        for s in range(lo, hi)
-    }
     report = _run_tasks(say, "study", tasks, fn, store, kw)
-    summary = study_summary(store, keys=set(tasks), levels=levels)
+    summary = study_summary(store, keys=set(tasks), levels=levels, families=families)
     summary["study"] = {  # how the table was produced: the command's settings
         "benchmark": kw["benchmark"],
         "seeds": [lo, hi],
@@ -748,10 +733,6 @@ def study_cmd(**kw: Any) -> None:
         "inner_bootstrap": sizes[1],
         "levels": list(levels),
     }
-    for table in summary["settings"].values():  # the families asked for, in their order
-        for part in ("families", "calibration_curve"):
-            if part in table:
-                table[part] = {k: table[part][k] for k in families if k in table[part]}
     write_json(store.folder / "summary.json", summary)
     if summary["settings"]:
         save_figure(study_coverage_figure(summary), store.folder / "coverage")
@@ -785,45 +766,11 @@ def merge_stores_cmd(**kw: Any) -> None:
     ``batch``) with ``--out DIR``: it finds the merged tasks finished and writes the
     summary of them all.
     """
-    import shutil
-    import tempfile
-
-    from .campaign import TaskStore
+    from .campaign import merge_stores
 
     say = _Say(kw["quiet"])
-    for shard in kw["shards"]:
-        if not (shard / "tasks").is_dir():
-            raise InputError(
-                f"'{shard}' is not a campaign's store (no tasks/ folder): give the --out "
-                "folders of study or batch runs"
-            )
-    out = Path(kw["store_dir"])
-    if out.is_dir() and any(out.iterdir()) and not (out / "tasks").is_dir():
-        raise InputError(
-            f"--out '{out}' holds files that are not a campaign's: give a new folder, or "
-            "the store of the same campaign"
-        )
-    store = TaskStore(out)
-    for shard in kw["shards"]:
-        if shard.resolve() == store.folder.resolve():
-            continue
-        new = store.merge(shard)
-        # A batch's run folders come along: each one the merged store lacks, copied
-        # whole under a temporary name and renamed into place (never over another).
-        copied = 0
-        runs = shard / "runs"
-        for run in sorted(runs.iterdir()) if runs.is_dir() else ():
-            target = store.folder / "runs" / run.name
-            if run.is_dir() and not target.exists() and store.get(run.name) is not None:
-                target.parent.mkdir(exist_ok=True)
-                tmp = Path(tempfile.mkdtemp(prefix=f".{run.name}.", dir=target.parent))
-                try:
-                    shutil.copytree(run, tmp, dirs_exist_ok=True)
-                    tmp.rename(target)
-                except BaseException:
-                    shutil.rmtree(tmp, ignore_errors=True)  # our own copy, half made
-                    raise
-                copied += 1
+    store, added = merge_stores(list(kw["shards"]), kw["store_dir"])
+    for shard, (new, copied) in zip(kw["shards"], added, strict=True):
         if not say.quiet:
             more = f" and {copied} run folder(s)" if copied else ""
             say.console.print(f"{shard}: {new} task(s){more} added")
@@ -853,8 +800,6 @@ def _number_list(text: str, option: str, example: str) -> list[float]:
 
 def _study_families(text: str | None) -> tuple[str, ...]:
     """The families ``--families`` names (all by default), each one a study builds."""
-    from .campaign import STUDY_FAMILIES
-
     if text is None:
         return STUDY_FAMILIES
     names = tuple(dict.fromkeys(x.strip() for x in text.split(",") if x.strip()))
