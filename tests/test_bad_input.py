@@ -982,6 +982,11 @@ CASES = [
         "needs the bootstrap: give --bootstrap B",
     ),
     Case(
+        "study: foreign output folder",
+        lambda f: ["study", "--bootstrap", "0", "--out", f.folder("mine", **{"notes.txt": "x"})],
+        "holds files that are not a study's",
+    ),
+    Case(
         "merge-stores: not a store",
         lambda f: ["merge-stores", f.folder("shard", **{"a.txt": "x"})],
         "is not a campaign's store (no tasks/ folder)",

@@ -102,12 +102,35 @@ class TaskStore:
     (['a'], {'a': 1})
     """
 
-    def __init__(self, folder: str | os.PathLike[str]) -> None:
+    def __init__(self, folder: str | os.PathLike[str], what: str = "campaign") -> None:
         self.folder = Path(folder)
         self.tasks = self.folder / "tasks"
         if self.folder.exists() and not self.folder.is_dir():
             raise InputError(f"store '{self.folder}' is a file: give a folder for the campaign")
+        self.refuse_foreign(self.folder, what)
         self.tasks.mkdir(parents=True, exist_ok=True)
+
+    @staticmethod
+    def refuse_foreign(folder: str | os.PathLike[str], what: str = "campaign") -> None:
+        """Refuse ``folder`` if it holds files but no store: a campaign writes only into a
+        new or empty folder or its own store, never among files it did not write.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> d = Path(tempfile.mkdtemp())
+        >>> _ = (d / "notes.txt").write_text("mine")
+        >>> TaskStore.refuse_foreign(d, "study")
+        Traceback (most recent call last):
+        ...
+        intervalsysid.errors.InputError: --out '...' holds files that are not a study's: ...
+        """
+        p = Path(folder)
+        if p.is_dir() and not (p / "tasks").is_dir() and any(p.iterdir()):
+            raise InputError(
+                f"--out '{p}' holds files that are not a {what}'s: give a new folder, or the "
+                f"folder of an earlier {what} to resume it"
+            )
 
     def _path(self, key: str) -> Path:
         if not _KEY.match(key):
@@ -199,13 +222,7 @@ def merge_stores(
                 f"'{shard}' is not a campaign's store (no tasks/ folder): give the --out "
                 "folders of study or batch runs"
             )
-    target_dir = Path(out)
-    if target_dir.is_dir() and any(target_dir.iterdir()) and not (target_dir / "tasks").is_dir():
-        raise InputError(
-            f"--out '{target_dir}' holds files that are not a campaign's: give a new folder, "
-            "or the store of the same campaign"
-        )
-    store = TaskStore(target_dir)
+    store = TaskStore(out)
     added = []
     for shard in folders:
         if shard.resolve() == store.folder.resolve():

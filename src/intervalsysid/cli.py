@@ -717,7 +717,7 @@ def study_cmd(**kw: Any) -> None:
     tasks, fn = study_tasks(
         kw["benchmark"], range(lo, hi), scales, boot, cal, corr, *sizes, kw["samples"]
     )
-    store = TaskStore(kw["store_dir"])
+    store = TaskStore(kw["store_dir"], "study")
     report = _run_tasks(say, "study", tasks, fn, store, kw)
     summary = study_summary(store, keys=set(tasks), levels=levels, families=families)
     summary["study"] = {  # how the table was produced: the command's settings
@@ -934,11 +934,7 @@ def batch_cmd(**kw: Any) -> None:
     out = Path(kw["out_dir"])
     if out.exists() and not out.is_dir():
         raise InputError(f"--out '{out}' is a file: give a folder for the batch")
-    if out.is_dir() and any(out.iterdir()) and not (out / "tasks").is_dir():
-        raise InputError(
-            f"--out '{out}' holds files that are not a batch's: give a new folder, or the "
-            "folder of an earlier batch to resume it"
-        )
+    TaskStore.refuse_foreign(out, "batch")  # before any record is checked or run
     # Every record's settings are checked (and mapped onto run's options) before any record
     # runs; what a record is computed from is its fingerprint.
     defaults: dict[str, dict[str, Any]] = {}
@@ -959,7 +955,7 @@ def batch_cmd(**kw: Any) -> None:
                 f"record '{r.name}': {' '.join(exc.format_message().split())} (give it in "
                 "--settings or the record's manifest entry)"
             ) from None
-    store = TaskStore(out)
+    store = TaskStore(out, "batch")
     (out / "runs").mkdir(exist_ok=True)
     local = kw["scheduler"] is None and kw["workers"] == 1
     tasks = {
